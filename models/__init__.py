@@ -1,0 +1,33 @@
+"""Models that the solver consumes: one registry used by the app and the CLI.
+
+``build(name, **params)`` returns a :class:`solver.model.ModalModel`.
+``MODELS`` maps each name to a one-line description.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+__all__ = ["MODELS", "DEFAULT_MODEL", "build", "build_cached"]
+
+MODELS = {
+    "airfoil": "3-DOF typical section with flap freeplay (Conner et al. 1997), thesis matrices",
+    "airfoil-conner": "3-DOF typical section, Conner et al. Table A.1 parameters and modal damping",
+}
+DEFAULT_MODEL = "airfoil"
+
+
+def build(name: str = DEFAULT_MODEL, **params):
+    """Build the model ``name`` (see :data:`MODELS`)."""
+    if name == "airfoil":
+        from .airfoil import build_airfoil
+        return build_airfoil("thesis", **params)
+    if name == "airfoil-conner":
+        from .airfoil import build_airfoil
+        return build_airfoil("conner", **params)
+    raise ValueError(f"model must be one of {sorted(MODELS)}, got {name!r}")
+
+
+@lru_cache(maxsize=16)
+def build_cached(name: str = DEFAULT_MODEL):
+    """The default-parameter model ``name``, built once per process (treat as immutable)."""
+    return build(name)

@@ -1,0 +1,169 @@
+"""Roger rational function approximation of tabulated GAFs (methodology §2).
+
+    Q(s̄) ≈ A0 + A1 s̄ + A2 s̄² + Σ_{n=1..N} A_{n+2} s̄ / (s̄ + β_n),   s̄ = s c / (2V)
+
+On s̄ = ik (thesis 4.30-4.31):
+
+    Re Q = A0 − k² A2 + Σ k² A_{n+2} / (k² + β_n²)
+    Im Q = k A1      + Σ β_n k A_{n+2} / (k² + β_n²)
+
+All coefficients are fitted element by element, by one linear least-squares
+solve over the real and imaginary parts at every tabulated k (4.32-4.39).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import check_finite
+
+__all__ = ["RogerRFA", "fit_roger", "default_lag_roots", "roger_basis"]
+
+
+@dataclass
+class RogerRFA:
+    """A fitted Roger approximation at one Mach number.
+
+    Attributes
+    ----------
+    lag_roots : ndarray, shape (N,)
+        β_n > 0 (dimensionless, on the reduced-frequency scale).
+    coeffs : ndarray, shape (N + 3, n, n)
+        A0, A1, A2, A3 … A_{N+2} (dimensionless like Q).
+    ref_chord_m : float
+        Reference chord c [m] of s̄ = s c / (2V).
+    mach : float
+    k_fit : ndarray
+        Reduced frequencies used in the fit.
+    max_error, rms_error : float
+        Fit error over ``k_fit``: at each k, max_ij |Q_fit − Q|_ij divided by
+        max_ij |Q_ij(k)| (so that the small-k entries, where the circulatory
+        lag lives, count as much as the large apparent-mass terms); the max
+        and the RMS of that over k.
+    element_max_error : ndarray, shape (n, n)
+        max_k |Q_fit − Q|_ij / max_k |Q_ij| per element (∞-safe: 0 where the
+        element is zero in the table).
+    """
+
+    lag_roots: np.ndarray
+    coeffs: np.ndarray
+    ref_chord_m: float
+    mach: float
+    k_fit: np.ndarray
+    max_error: float
+    rms_error: float
+    element_max_error: np.ndarray
+
+    @property
+    def n_lags(self) -> int:
+        return int(self.lag_roots.size)
+
+    def evaluate(self, k) -> np.ndarray:
+        """Q(ik) of the approximation, complex array (nk, n, n)."""
+        k = np.atleast_1d(np.asarray(k, dtype=float))
+        return np.einsum("kp,pij->kij", roger_basis(k, self.lag_roots), self.coeffs)
+
+    def evaluate_s(self, s_bar: complex) -> np.ndarray:
+        """Q(s̄) at a complex Laplace variable s̄ (n, n)."""
+        terms = [1.0, s_bar, s_bar**2] + [s_bar / (s_bar + b) for b in self.lag_roots]
+        return np.tensordot(np.asarray(terms, dtype=complex), self.coeffs, axes=1)
+
+
+def roger_basis(k, lag_roots) -> np.ndarray:
+    """Complex basis functions of the Roger form at s̄ = ik, shape (nk, N+3)."""
+    k = np.asarray(k, dtype=float)
+    s = 1j * k
+    cols = [np.ones_like(s), s, s * s] + [s / (s + b) for b in lag_roots]
+    return np.stack(cols, axis=1)
+
+
+def default_lag_roots(k, n_lags: int) -> np.ndarray:
+    """Lag roots spread geometrically over the tabulated k range.
+
+    β from 1.5·k_1 (k_1 the smallest k > 0) to 0.3·k_max, geometric spacing.
+    On the Theodorsen table of the airfoil this gives a per-k fit error about
+    ten times smaller than the quadratic spacing of Tiffany & Adams (NASA TP
+    2776), whose roots all sit above the small k where the circulatory lag
+    matters (see ``tests/solver/test_rfa.py``).  Pass your own roots to
+    :func:`fit_roger` to override.
+    """
+    if n_lags < 0:
+        raise ValueError(f"n_lags must be >= 0, got {n_lags}")
+    k = np.asarray(k, dtype=float)
+    pos = k[k > 0]
+    if pos.size == 0:
+        raise ValueError("k table must contain a reduced frequency > 0 to place lag roots")
+    if n_lags == 0:
+        return np.zeros(0)
+    lo, hi = 1.5 * pos.min(), 0.3 * pos.max()
+    if n_lags == 1 or hi <= lo:
+        return np.array([np.sqrt(lo * max(hi, lo))]) if n_lags == 1 else np.geomspace(lo, 10 * lo, n_lags)
+    return np.geomspace(lo, hi, n_lags)
+
+
+def fit_roger(k, q, lag_roots, ref_chord_m: float, mach: float = 0.0) -> RogerRFA:
+    """Fit a Roger RFA to a GAF table by linear least squares.
+
+    Parameters
+    ----------
+    k : array (nk,)
+        Reduced frequencies (ωc/2V), ≥ 0, strictly increasing.
+    q : complex array (nk, n, n)
+        Tabulated Q(ik).
+    lag_roots : sequence of float
+        β_n > 0, distinct.  Any number (0 gives the quasi-steady A0/A1/A2 fit).
+    ref_chord_m : float
+        Reference chord [m] of k.
+    mach : float
+
+    Raises
+    ------
+    ValueError
+        If the table is empty, has NaN/inf, or has fewer equations than the
+        N + 3 unknowns per element (each k > 0 gives two real equations, k = 0
+        gives one).
+    """
+    k = np.atleast_1d(np.asarray(check_finite("k", k), dtype=float))
+    q = np.asarray(check_finite("q", q), dtype=complex)
+    beta = np.atleast_1d(np.asarray(check_finite("lag_roots", lag_roots), dtype=float))
+    if k.size == 0:
+        raise ValueError("k: the reduced-frequency table is empty")
+    if np.any(k < 0) or np.any(np.diff(k) <= 0):
+        raise ValueError("k: reduced frequencies must be >= 0 and strictly increasing")
+    if q.ndim != 3 or q.shape[0] != k.size or q.shape[1] != q.shape[2]:
+        raise ValueError(f"q must have shape (nk={k.size}, n, n), got {q.shape}")
+    if np.any(beta <= 0) or np.unique(beta).size != beta.size:
+        raise ValueError(f"lag_roots must be distinct and > 0, got {beta.tolist()}")
+    n_unknown = beta.size + 3
+    n_eq = int(np.sum(k > 0) * 2 + np.sum(k == 0))
+    if n_eq < n_unknown:
+        raise ValueError(
+            f"k: {k.size} reduced frequencies give {n_eq} real equations per element, fewer than the "
+            f"{n_unknown} RFA unknowns ({beta.size} lag roots + 3); give more k points or fewer lag roots")
+    if not ref_chord_m > 0:
+        raise ValueError(f"ref_chord_m must be > 0 m, got {ref_chord_m}")
+
+    basis = roger_basis(k, beta)                       # (nk, P)
+    # Real system: rows Re for all k, Im for k > 0 (Im rows at k = 0 are 0 = 0).
+    pos = k > 0
+    a_mat = np.vstack([basis.real, basis.imag[pos]])    # (n_eq, P)
+    n = q.shape[1]
+    rhs = np.vstack([q.real.reshape(k.size, n * n), q.imag[pos].reshape(pos.sum(), n * n)])
+    # Scale columns for conditioning (k² and lag columns differ in size).
+    scale = np.linalg.norm(a_mat, axis=0)
+    scale[scale == 0] = 1.0
+    sol, *_ = np.linalg.lstsq(a_mat / scale, rhs, rcond=None)
+    coeffs = (sol / scale[:, None]).reshape(n_unknown, n, n)
+
+    fit = np.einsum("kp,pij->kij", basis, coeffs)
+    err = np.abs(fit - q)
+    per_k_scale = np.abs(q).max(axis=(1, 2))
+    per_k = err.max(axis=(1, 2)) / np.where(per_k_scale > 0, per_k_scale, 1.0)
+    el_scale = np.abs(q).max(axis=0)
+    el_err = np.where(el_scale > 0, err.max(axis=0) / np.where(el_scale > 0, el_scale, 1.0), 0.0)
+    return RogerRFA(
+        lag_roots=beta, coeffs=coeffs, ref_chord_m=float(ref_chord_m), mach=float(mach), k_fit=k,
+        max_error=float(per_k.max()), rms_error=float(np.sqrt(np.mean(per_k**2))),
+        element_max_error=el_err,
+    )

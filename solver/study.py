@@ -1,0 +1,288 @@
+"""The few high-level calls the app, the CLI and the validation use.
+
+Each takes a :class:`~solver.model.ModalModel` and plain SI numbers, and
+returns a result dataclass; nothing here knows about the UI.
+
+* :func:`prepare_rfa` — the Roger fit at a Mach number (cached per model).
+* :func:`run_lco` — one time-domain freeplay run with its LCO metrics and
+  the allowable freeplay by the pilot-seat (or plunge) acceleration criterion.
+* :func:`flutter_analysis` — p-k V-g/V-f data and the state-space boundary.
+* :func:`describing_function_curve` — describing-function LCO amplitudes.
+"""
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .describing_function import DfPoint, df_lco
+from .lco import G0, LcoMetrics, analyse_lco
+from .model import ModalModel
+from .pk import FlutterCrossing, PkResult, pk_flutter, statespace_flutter
+from .rfa import RogerRFA, default_lag_roots, fit_roger
+from .statespace import assemble_state_space, check_flight_condition
+from .timedomain import Disturbance, TimeResult, simulate
+
+__all__ = [
+    "ACCELERATION_LIMIT_G", "DEFAULT_N_LAGS", "prepare_rfa", "LcoStudy", "run_lco", "allowable_freeplay",
+    "FlutterStudy", "flutter_analysis", "DfCurve", "describing_function_curve", "default_density",
+]
+
+ACCELERATION_LIMIT_G = 0.12   #: RMS pilot-seat acceleration criterion [g] (methodology §10)
+DEFAULT_N_LAGS = 4
+
+_RFA_CACHE: dict[tuple, RogerRFA] = {}
+
+
+def _model_key(model: ModalModel, mach: float, lags: tuple) -> tuple:
+    h = hashlib.sha1()
+    h.update(model.gaf.k.tobytes())
+    h.update(np.ascontiguousarray(model.gaf.q).tobytes())
+    h.update(np.float64(model.gaf.ref_chord_m).tobytes())
+    return (h.hexdigest(), float(mach), lags)
+
+
+def prepare_rfa(model: ModalModel, mach: float | None = None, n_lags: int = DEFAULT_N_LAGS,
+                lag_roots=None) -> RogerRFA:
+    """Roger fit of the model's GAFs at ``mach`` (default the first tabulated), cached."""
+    mach = float(model.gaf.mach[0]) if mach is None else float(mach)
+    roots = default_lag_roots(model.gaf.k, n_lags) if lag_roots is None else np.asarray(lag_roots, float)
+    key = _model_key(model, mach, tuple(np.round(roots, 14)))
+    if key not in _RFA_CACHE:
+        if len(_RFA_CACHE) > 64:
+            _RFA_CACHE.clear()
+        _RFA_CACHE[key] = fit_roger(model.gaf.k, model.gaf.at_mach(mach), roots, model.gaf.ref_chord_m, mach)
+    return _RFA_CACHE[key]
+
+
+def default_density(model: ModalModel, density_kg_m3: float | None) -> float:
+    if density_kg_m3 is not None:
+        return float(density_kg_m3)
+    if "density_kg_m3" in model.meta:
+        return float(model.meta["density_kg_m3"])
+    raise ValueError("density_kg_m3 is required for this model (no default density in its meta)")
+
+
+def allowable_freeplay(freeplay_rad: float, acceleration_rms_g: float | None,
+                       limit_g: float = ACCELERATION_LIMIT_G) -> float | None:
+    """δ_allow = δ0 · limit / a_rms (methodology §10; the response is homogeneous in δ0).
+
+    ``None`` where it is undefined (no acceleration, or δ0 = 0); ``inf`` when
+    the run decays (zero acceleration in the converged window).
+    """
+    if acceleration_rms_g is None or freeplay_rad <= 0:
+        return None
+    if acceleration_rms_g == 0:
+        return float("inf")
+    return float(freeplay_rad * limit_g / acceleration_rms_g)
+
+
+@dataclass
+class LcoStudy:
+    """One time-domain run with its description.
+
+    ``metrics`` describe the hinge rotation of ``element`` (and the RMS of the
+    acceleration outputs); ``allowable_freeplay_rad`` follows from
+    :func:`allowable_freeplay` when the run is an LCO.
+    """
+
+    model: ModalModel
+    speed_m_s: float
+    density_kg_m3: float
+    mach: float
+    element: str
+    freeplay_rad: dict
+    disturbance: Disturbance
+    result: TimeResult
+    metrics: LcoMetrics
+    acceleration_outputs: list
+    acceleration_limit_g: float
+    allowable_freeplay_rad: float | None
+    run_time_s: float
+
+    def acceleration(self) -> np.ndarray:
+        """(n_components, nt) acceleration time histories [m/s²]."""
+        return np.array([self.result.output(n) for n in self.acceleration_outputs]).reshape(
+            len(self.acceleration_outputs), -1)
+
+    def summary(self) -> dict:
+        """JSON-ready summary (SI units plus degrees and g, labelled)."""
+        m = self.metrics
+        return {
+            "model": self.model.name, "element": self.element, "speed_m_s": self.speed_m_s,
+            "density_kg_m3": self.density_kg_m3, "mach": self.mach,
+            "freeplay_deg": {k: float(np.rad2deg(v)) for k, v in self.freeplay_rad.items()},
+            "disturbance": dict(self.disturbance.__dict__),
+            "formulation": self.result.formulation, "integrator": self.result.integrator,
+            "status": m.status, "converged": m.converged,
+            "window_s": [m.window_start_s, m.window_end_s],
+            "hinge_amplitude_deg": float(np.rad2deg(m.amplitude_rad)),
+            "hinge_rms_deg": float(np.rad2deg(m.rms_rad)),
+            "frequency_hz": m.frequency_hz, "period_multiplicity": m.period_multiplicity,
+            "acceleration_outputs": self.acceleration_outputs,
+            "acceleration_rms_m_s2": m.acceleration_rms_m_s2, "acceleration_rms_g": m.acceleration_rms_g,
+            "acceleration_limit_g": self.acceleration_limit_g,
+            "allowable_freeplay_deg": (None if self.allowable_freeplay_rad is None
+                                       else float(np.rad2deg(self.allowable_freeplay_rad))),
+            "diverged_at_s": m.diverged_at_s, "n_switches": len(self.result.switch_times),
+            "run_time_s": self.run_time_s, "note": self.result.note,
+        }
+
+
+def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = None, mach: float | None = None,
+            freeplay_rad: dict | float | None = None, disturbance: Disturbance | None = None,
+            duration_s: float = 5.0, dt_s: float = 1e-3, formulation: str = "equivalent-stiffness",
+            integrator: str = "auto", element: str | None = None, acceleration_outputs: list | None = None,
+            acceleration_limit_g: float = ACCELERATION_LIMIT_G, n_lags: int = DEFAULT_N_LAGS,
+            lag_roots=None) -> LcoStudy:
+    """Run one freeplay time history and describe it.
+
+    Parameters
+    ----------
+    model : ModalModel
+    speed_m_s : float  airspeed [m/s], ≥ 0
+    density_kg_m3 : float, optional  (default ``model.meta["density_kg_m3"]``)
+    mach : float, optional  GAF Mach number (default the first tabulated)
+    freeplay_rad : float or {element: float}, optional  δ0 [rad] (default: the model's)
+    disturbance : Disturbance, optional  (default 0.1 rad initial hinge rotation)
+    duration_s, dt_s, formulation, integrator : see :func:`solver.timedomain.simulate`
+    element : str, optional  the element whose hinge the metrics describe (default the first)
+    acceleration_outputs : list of output names whose resultant RMS is the criterion
+        (default ``model.meta["acceleration_output(s)"]``)
+    """
+    tic = time.perf_counter()
+    rho = default_density(model, density_kg_m3)
+    check_flight_condition(rho, speed_m_s)
+    if freeplay_rad is not None:
+        if isinstance(freeplay_rad, dict):
+            for k, v in freeplay_rad.items():
+                if v is None or not np.isfinite(v) or v < 0:
+                    raise ValueError(f"freeplay_rad[{k!r}] must be finite and >= 0 rad, got {v}")
+        elif not np.isfinite(freeplay_rad) or freeplay_rad < 0:
+            raise ValueError(f"freeplay_rad must be finite and >= 0 rad, got {freeplay_rad}")
+        model = model.with_freeplay(freeplay_rad)
+    if not model.elements:
+        raise ValueError("run_lco needs a model with at least one nonlinear element")
+    el = model.elements[0] if element is None else model.element(element)
+    if acceleration_outputs is None:
+        acc = model.meta.get("acceleration_outputs") or model.meta.get("acceleration_output")
+        acceleration_outputs = [acc] if isinstance(acc, str) else list(acc or [])
+    for name in acceleration_outputs:
+        model.output(name)
+    mach = float(model.gaf.mach[0]) if mach is None else float(mach)
+    rfa = prepare_rfa(model, mach, n_lags, lag_roots)
+    ss = assemble_state_space(model, rfa, rho, speed_m_s)
+    res = simulate(ss, disturbance, duration_s=duration_s, dt_s=dt_s, formulation=formulation,
+                   integrator=integrator)
+    acc = (np.array([res.output(n) for n in acceleration_outputs]) if acceleration_outputs else None)
+    i = res.element_names.index(el.name)
+    met = analyse_lco(res.t, res.hinge[i], el.freeplay_rad, el.gap_center_rad, acc, res.diverged_at)
+    allow = allowable_freeplay(el.freeplay_rad, met.acceleration_rms_g, acceleration_limit_g) if met.is_lco else None
+    if met.status == "decays" and el.freeplay_rad > 0:
+        allow = float("inf")
+    return LcoStudy(model=model, speed_m_s=float(speed_m_s), density_kg_m3=rho, mach=mach, element=el.name,
+                    freeplay_rad={e.name: e.freeplay_rad for e in model.elements},
+                    disturbance=disturbance or Disturbance(), result=res, metrics=met,
+                    acceleration_outputs=list(acceleration_outputs), acceleration_limit_g=acceleration_limit_g,
+                    allowable_freeplay_rad=allow, run_time_s=time.perf_counter() - tic)
+
+
+@dataclass
+class FlutterStudy:
+    """p-k result plus the state-space (RFA) boundary at the same stiffness."""
+
+    pk: PkResult
+    statespace: list
+    stiffness_ratios: np.ndarray
+    density_kg_m3: float
+    mach: float
+
+    @property
+    def flutter(self) -> FlutterCrossing | None:
+        return self.pk.flutter
+
+    def summary(self) -> dict:
+        f = self.flutter
+        ss_on = [c for c in self.statespace if c.onset]
+        return {
+            "flutter_speed_m_s": None if f is None else f.speed_m_s,
+            "flutter_frequency_hz": None if f is None else f.frequency_hz,
+            "statespace_flutter_speed_m_s": ss_on[0].speed_m_s if ss_on else None,
+            "statespace_flutter_frequency_hz": ss_on[0].frequency_hz if ss_on else None,
+            "crossings": [c.__dict__ for c in self.pk.crossings],
+            "stiffness_ratios": self.stiffness_ratios.tolist(), "density_kg_m3": self.density_kg_m3,
+            "mach": self.mach, "vg_table": self.pk.table(),
+        }
+
+
+def flutter_analysis(model: ModalModel, speeds_m_s=None, density_kg_m3: float | None = None,
+                     mach: float | None = None, hinge_stiffness_factor: float | dict = 1.0,
+                     n_lags: int = DEFAULT_N_LAGS) -> FlutterStudy:
+    """p-k flutter (V-g, V-f) with every hinge at ``hinge_stiffness_factor`` × nominal.
+
+    ``speeds_m_s`` defaults to 60 speeds over ``model.meta["speed_range_m_s"]``.
+    """
+    rho = default_density(model, density_kg_m3)
+    check_flight_condition(rho, 0.0)
+    if speeds_m_s is None:
+        lo, hi = model.meta.get("speed_range_m_s", [0.0, 100.0])
+        speeds_m_s = np.linspace(max(lo, 0.02 * hi), hi, 60)
+    if isinstance(hinge_stiffness_factor, dict):
+        ratios = np.array([float(hinge_stiffness_factor.get(e.name, 1.0)) for e in model.elements])
+    else:
+        ratios = np.full(len(model.elements), float(hinge_stiffness_factor))
+    if not np.all(np.isfinite(ratios)) or np.any(ratios < 0):
+        raise ValueError(f"hinge_stiffness_factor must be finite and >= 0, got {hinge_stiffness_factor}")
+    mach = float(model.gaf.mach[0]) if mach is None else float(mach)
+    rfa = prepare_rfa(model, mach, n_lags)
+    pk = pk_flutter(model, rho, speeds_m_s, mach=mach, stiffness_ratios=ratios, rfa=rfa)
+    ss = statespace_flutter(model, rfa, rho, speeds_m_s, ratios)
+    return FlutterStudy(pk=pk, statespace=ss, stiffness_ratios=ratios, density_kg_m3=rho, mach=mach)
+
+
+@dataclass
+class DfCurve:
+    """Describing-function LCO amplitudes over speed for one element."""
+
+    element: str
+    freeplay_rad: float
+    density_kg_m3: float
+    points: list = field(default_factory=list)
+
+    def stable_points(self) -> list[DfPoint]:
+        return [p for p in self.points if p.stable]
+
+    def summary(self) -> dict:
+        return {
+            "element": self.element, "freeplay_deg": float(np.rad2deg(self.freeplay_rad)),
+            "density_kg_m3": self.density_kg_m3,
+            "points": [{"speed_m_s": p.speed_m_s, "stiffness_ratio": p.stiffness_ratio,
+                        "amplitude_deg": float(np.rad2deg(p.amplitude_rad)), "frequency_hz": p.frequency_hz,
+                        "stable": p.stable} for p in self.points],
+        }
+
+
+def describing_function_curve(model: ModalModel, speeds_m_s=None, density_kg_m3: float | None = None,
+                              freeplay_rad: float | None = None, element: str | None = None,
+                              mach: float | None = None, n_lags: int = DEFAULT_N_LAGS) -> DfCurve:
+    """Describing-function LCO amplitude vs speed (methodology §9)."""
+    rho = default_density(model, density_kg_m3)
+    check_flight_condition(rho, 0.0)
+    if not model.elements:
+        raise ValueError("the describing function needs a model with a nonlinear element")
+    if speeds_m_s is None:
+        lo, hi = model.meta.get("speed_range_m_s", [0.0, 100.0])
+        speeds_m_s = np.linspace(max(lo, 0.02 * hi), hi, 80)
+    names = [e.name for e in model.elements]
+    idx = 0 if element is None else names.index(element)
+    d0 = model.elements[idx].freeplay_rad if freeplay_rad is None else float(freeplay_rad)
+    if not np.isfinite(d0) or d0 < 0:
+        raise ValueError(f"freeplay_rad must be finite and >= 0, got {freeplay_rad}")
+    mach = float(model.gaf.mach[0]) if mach is None else float(mach)
+    rfa = prepare_rfa(model, mach, n_lags)
+    pts = df_lco(model, rfa, rho, speeds_m_s, idx, d0)
+    return DfCurve(element=names[idx], freeplay_rad=d0, density_kg_m3=rho, points=pts)
+
+

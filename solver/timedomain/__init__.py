@@ -1,0 +1,264 @@
+"""Time-domain freeplay simulation: a thin front end over two integrators.
+
+* :mod:`.piecewise_affine` — exact propagation (matrix exponentials in modal
+  form per region, switching times by root finding on the closed form).  For
+  concentrated (bush) elements; the default wherever it applies.
+* :mod:`.general` — Runge–Kutta with event location at the edges, for every
+  element kind (the actuator law is not piecewise affine), and for the
+  time-varying pilot pulse.
+
+:func:`simulate` chooses, runs and packages the result as a
+:class:`TimeResult` with hinge rotations, stiffness ratios, modal
+accelerations and every model output.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..statespace import StateSpace
+from .general import integrate_rk
+from .piecewise_affine import NotDiagonalizableError, propagate_exact
+from .regions import FORMULATIONS, element_forces, preload_force
+
+__all__ = ["Disturbance", "TimeResult", "simulate", "INTEGRATORS", "FORMULATIONS",
+           "DIVERGENCE_FACTOR", "DISTURBANCE_KINDS"]
+
+INTEGRATORS = ("auto", "exact", "rk")
+DISTURBANCE_KINDS = ("hinge", "modal", "pulse")
+#: A run is stopped as diverged when |δ| exceeds this multiple of the larger of
+#: the freeplay δ0 and the initial disturbance's hinge rotation.
+DIVERGENCE_FACTOR = 100.0
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Initial disturbance of a time-domain run.
+
+    kind ``"hinge"``: initial hinge rotation ``amplitude`` [rad] of ``element``
+        (default the first), realised as the minimum-norm modal displacement.
+    kind ``"modal"``: initial displacement ``amplitude`` [modal unit] of mode
+        ``mode`` (index or name).
+    kind ``"pulse"``: a pilot input — one sine cycle of hinge moment
+        K·``amplitude``·sin(2πt/``duration_s``) on ``element`` for
+        ``duration_s`` seconds, K its nominal stiffness (the moment that would
+        turn the surface by ``amplitude`` [rad] against its spring), from rest.
+    """
+
+    kind: str = "hinge"
+    amplitude: float = 0.1
+    element: str | None = None
+    mode: int | str = 0
+    duration_s: float = 0.1
+
+    def __post_init__(self):
+        if self.kind not in DISTURBANCE_KINDS:
+            raise ValueError(f"disturbance kind must be one of {DISTURBANCE_KINDS}, got {self.kind!r}")
+        if self.amplitude is None or not np.isfinite(self.amplitude):
+            raise ValueError(f"disturbance amplitude must be finite, got {self.amplitude}")
+        if not (np.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ValueError(f"disturbance duration_s must be > 0 s, got {self.duration_s}")
+
+    def scaled(self, factor: float) -> "Disturbance":
+        return Disturbance(self.kind, self.amplitude * factor, self.element, self.mode, self.duration_s)
+
+
+@dataclass
+class TimeResult:
+    """A time-domain run, sampled on a uniform grid.
+
+    Attributes
+    ----------
+    t : (nt,) [s]
+    x : (N, nt) state [ξ, ξ', lag states]
+    xi_ddot : (n, nt) modal accelerations
+    hinge : (n_el, nt) hinge rotations [rad]
+    ratios : (n_el, nt) stiffness ratios FS_e (for actuators: of the rod)
+    element_names : list of str
+    switch_times : list of float [s]
+    diverged_at : float or None [s] — time the divergence bound was hit
+    divergence_bound_rad : (n_el,) the bound used
+    integrator, formulation : str
+    run_time_s : float — wall-clock time of the integration
+    note : str — anything the integrator had to say (fallbacks, caps)
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    xi_ddot: np.ndarray
+    hinge: np.ndarray
+    ratios: np.ndarray
+    element_names: list
+    switch_times: list
+    diverged_at: float | None
+    divergence_bound_rad: np.ndarray
+    integrator: str
+    formulation: str
+    run_time_s: float
+    state_space: StateSpace = field(repr=False, default=None)
+    note: str = ""
+
+    @property
+    def diverged(self) -> bool:
+        return self.diverged_at is not None
+
+    def output(self, name: str) -> np.ndarray:
+        """Time history of a model output row (displacement, rate or acceleration)."""
+        o = self.state_space.model.output(name)
+        n = self.state_space.n_modes
+        if o.derivative == 0:
+            return o.row @ self.x[:n]
+        if o.derivative == 1:
+            return o.row @ self.x[n:2 * n]
+        return o.row @ self.xi_ddot
+
+    def hinge_of(self, name: str | None = None) -> np.ndarray:
+        i = 0 if name is None else self.element_names.index(name)
+        return self.hinge[i]
+
+
+def _initial_state(ss: StateSpace, dist: Disturbance) -> tuple[np.ndarray, object]:
+    model = ss.model
+    n = ss.n_modes
+    x0 = np.zeros(ss.n_states)
+    force = None
+    if dist.kind == "modal":
+        j = model.mode_names.index(dist.mode) if isinstance(dist.mode, str) else int(dist.mode)
+        if not 0 <= j < n:
+            raise ValueError(f"disturbance mode must be in 0..{n - 1} or a mode name, got {dist.mode!r}")
+        x0[j] = dist.amplitude
+        return x0, None
+    if not model.elements:
+        raise ValueError(f"disturbance kind {dist.kind!r} needs a nonlinear element; this model has none")
+    e = model.elements[0] if dist.element is None else model.element(dist.element)
+    if dist.kind == "hinge":
+        x0[:n] = e.hinge_row * (dist.amplitude / float(e.hinge_row @ e.hinge_row))
+        return x0, None
+    amp, dur = dist.amplitude * e.stiffness, dist.duration_s
+    row = e.hinge_row.copy()
+
+    def force(tt):
+        return row * (amp * np.sin(2 * np.pi * tt / dur)) if tt < dur else 0.0 * row
+    return x0, force
+
+
+def simulate(ss: StateSpace, disturbance: Disturbance | None = None, duration_s: float = 5.0,
+             dt_s: float = 1e-3, formulation: str = "equivalent-stiffness", integrator: str = "auto",
+             rk_method: str = "DOP853", rtol: float = 1e-10, atol: float = 1e-12,
+             divergence_factor: float = DIVERGENCE_FACTOR, max_switches: int | None = None) -> TimeResult:
+    """Simulate the freeplay response at the state space's flight condition.
+
+    Parameters
+    ----------
+    ss : StateSpace
+        From :func:`solver.statespace.assemble_state_space`.
+    disturbance : Disturbance, optional
+        Default: initial hinge rotation of 0.1 rad on the first element.
+    duration_s : float
+        Simulated time [s], > 0 and ≤ 3600.
+    dt_s : float
+        Output sample step [s], > 0 (the exact propagator is exact at any
+        step; the step only sets the output resolution).
+    formulation : {"equivalent-stiffness", "offset-moment"}
+    integrator : {"auto", "exact", "rk"}
+        ``"auto"``: exact where every element is a concentrated bush,
+        otherwise RK; a pulse disturbance runs RK for the pulse, then exact.
+    rk_method, rtol, atol : RK settings (``solve_ivp``).
+    divergence_factor : float
+        The run stops as *diverged* when |δ_e| exceeds this factor times
+        max(δ0_e, |δ_e(0)|, pulse amplitude); see :data:`DIVERGENCE_FACTOR`.
+    max_switches : int, optional
+        Cap on switching events (default 2000 per simulated second + 1000).
+    """
+    disturbance = Disturbance() if disturbance is None else disturbance
+    if not isinstance(disturbance, Disturbance):
+        raise ValueError("disturbance must be a Disturbance")
+    for name, v, lo, hi, unit in (("duration_s", duration_s, 0, 3600, "s"), ("dt_s", dt_s, 0, 1.0, "s")):
+        if v is None or not np.isfinite(v) or not (lo < v <= hi):
+            raise ValueError(f"{name} must be in ({lo}, {hi}] {unit}, got {v}")
+    if dt_s > duration_s:
+        raise ValueError(f"dt_s ({dt_s} s) must not exceed duration_s ({duration_s} s)")
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    if not (np.isfinite(divergence_factor) and divergence_factor > 1):
+        raise ValueError(f"divergence_factor must be > 1, got {divergence_factor}")
+    model = ss.model
+    els = model.elements
+    n = ss.n_modes
+    concentrated = all(e.is_concentrated for e in els)
+    if formulation == "offset-moment" and not concentrated:
+        raise ValueError("formulation 'offset-moment' needs concentrated (bush) elements; "
+                         f"not satisfied by {[e.name for e in els if not e.is_concentrated]}")
+    if integrator == "exact" and not concentrated:
+        raise ValueError("integrator 'exact' needs concentrated (bush) elements; use 'rk' or 'auto'")
+    use_exact = integrator == "exact" or (integrator == "auto" and concentrated)
+
+    x0, force = _initial_state(ss, disturbance)
+    nt = int(round(duration_s / dt_s)) + 1
+    t = np.arange(nt) * dt_s
+    d0 = ss.hinge_rows() @ x0
+    pulse_amp = abs(disturbance.amplitude) if disturbance.kind == "pulse" else 0.0
+    scale = np.array([max(e.freeplay_rad, abs(d), pulse_amp) for e, d in zip(els, d0)])
+    if np.any(scale == 0):
+        # linear system with a modal disturbance: scale by the initial hinge motion it implies
+        scale = np.where(scale == 0, max(np.abs(x0).max(), 1e-12), scale)
+    hinge_bound = divergence_factor * scale
+    state_bound = divergence_factor * 1e3 * max(np.abs(x0).max(), 1e-12 if force is None else 1.0,
+                                                float(np.max(scale, initial=0.0)))
+    max_switches = int(2000 * duration_s + 1000) if max_switches is None else int(max_switches)
+
+    tic = time.perf_counter()
+    note = ""
+    name = "exact" if use_exact else "rk"
+    kw = dict(hinge_bound=hinge_bound, state_bound=state_bound, max_switches=max_switches)
+    if use_exact and force is not None:
+        # pulse: RK while the forcing acts, exact afterwards
+        k_p = min(int(np.ceil(disturbance.duration_s / dt_s)), nt - 1)
+        first = integrate_rk(ss, x0, t[:k_p + 1], formulation, force=force, method=rk_method, rtol=rtol,
+                             atol=atol, max_step=disturbance.duration_s / 50, **kw)
+        if first.diverged_at is not None or first.t.size < k_p + 1 or k_p == nt - 1:
+            raw = first
+        else:
+            try:
+                rest = propagate_exact(ss, first.x[:, -1], t[k_p:], formulation, **kw)
+            except NotDiagonalizableError as exc:
+                note = f"exact propagator unavailable ({exc}); used RK"
+                rest = integrate_rk(ss, first.x[:, -1], t[k_p:], formulation, method=rk_method, rtol=rtol,
+                                    atol=atol, **kw)
+            raw = rest
+            raw.t = np.concatenate([first.t, rest.t[1:]])
+            raw.x = np.concatenate([first.x, rest.x[:, 1:]], axis=1)
+            raw.switch_times = first.switch_times + rest.switch_times
+        name = "rk+exact"
+    elif use_exact:
+        try:
+            raw = propagate_exact(ss, x0, t, formulation, **kw)
+        except NotDiagonalizableError as exc:
+            note = f"exact propagator unavailable ({exc}); used RK"
+            name = "rk"
+            raw = integrate_rk(ss, x0, t, formulation, method=rk_method, rtol=rtol, atol=atol, **kw)
+    else:
+        raw = integrate_rk(ss, x0, t, formulation, force=force, method=rk_method, rtol=rtol, atol=atol,
+                           max_step=disturbance.duration_s / 50 if force is not None else np.inf, **kw)
+    run_time = time.perf_counter() - tic
+    if getattr(raw, "stopped", ""):
+        note = (note + "; " if note else "") + raw.stopped
+
+    hinge = ss.hinge_rows() @ raw.x
+    gforce, ratios = element_forces(ss, raw.x[:n], hinge)
+    ext = np.repeat(preload_force(ss)[:, None], raw.t.size, axis=1)
+    if force is not None:
+        ext += np.array([force(tt) for tt in raw.t]).T
+    xdot = ss.a_free @ raw.x + ss.b_force @ (ext - gforce)
+    return TimeResult(
+        t=raw.t, x=raw.x, xi_ddot=xdot[n:2 * n], hinge=hinge, ratios=ratios,
+        element_names=[e.name for e in els], switch_times=list(raw.switch_times),
+        diverged_at=raw.diverged_at, divergence_bound_rad=hinge_bound, integrator=name,
+        formulation=formulation, run_time_s=run_time, state_space=ss, note=note,
+    )
+
+

@@ -1,0 +1,278 @@
+"""Exact propagation of a piecewise-affine system with switching at |δ| = δ0.
+
+Inside one region (see :mod:`.regions`) the system x' = A x + f is linear with
+constant forcing.  With the eigen-decomposition A = V Λ V⁻¹ and z = V⁻¹x,
+g = V⁻¹f, every modal coordinate has the closed form
+
+    z_j(τ) = e^{λ_j τ} z_j(0) + τ φ1(λ_j τ) g_j,     φ1(x) = (eˣ − 1)/x,
+
+so the state on the output grid, and the hinge rotation δ(τ) at any instant,
+are evaluated directly, without a time step.  Switching times are found by
+root finding on the closed-form δ(τ) − edge (bracketed between grid samples;
+near-tangent grazes between samples are caught by locating the extremum of
+δ exactly).  This is the exact counterpart of ode45 with zero-crossing
+detection, and it is also the fastest way to integrate these systems.
+
+The decomposition of each region is computed once and cached.  If A is
+(nearly) defective (eigenvector condition number above ``MAX_CONDITION``)
+the propagator refuses with ``NotDiagonalizableError`` and the caller falls
+back to the general integrator.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..freeplay import freeplay_band
+from ..statespace import StateSpace
+from .regions import check_concentrated, region_system
+
+__all__ = ["propagate_exact", "NotDiagonalizableError", "ExactRun", "MAX_CONDITION"]
+
+MAX_CONDITION = 1e9
+CHUNK = 256
+ZERO_EIG = 1e-9          # |λ| [1/s] treated as exactly 0 (e.g. lag states at V = 0)
+MAX_ZERO_LENGTH = 10     # consecutive zero-length switches before a forced step
+
+
+class NotDiagonalizableError(RuntimeError):
+    """The region's state matrix is too close to defective for modal propagation."""
+
+
+@dataclass
+class _Region:
+    lam: np.ndarray
+    vec: np.ndarray
+    vinv: np.ndarray
+    g: np.ndarray
+    zero: np.ndarray
+    g_over_lam: np.ndarray
+    h: np.ndarray          # (ne, N) hinge rows in modal coordinates
+    hv: np.ndarray         # (ne, N) hinge-rate rows in modal coordinates
+
+
+def _decompose(a: np.ndarray, f: np.ndarray, hinge_rows: np.ndarray, rate_rows: np.ndarray) -> _Region:
+    lam, vec = np.linalg.eig(a)
+    cond = np.linalg.cond(vec)
+    if not np.isfinite(cond) or cond > MAX_CONDITION:
+        raise NotDiagonalizableError(f"eigenvector condition number {cond:.3g} > {MAX_CONDITION:g}")
+    vinv = np.linalg.inv(vec)
+    g = vinv @ f
+    zero = np.abs(lam) <= ZERO_EIG
+    gl = np.where(zero, 0.0, g / np.where(zero, 1.0, lam))
+    return _Region(lam=lam, vec=vec, vinv=vinv, g=g, zero=zero, g_over_lam=gl,
+                   h=hinge_rows @ vec, hv=rate_rows @ vec)
+
+
+@dataclass
+class _Segment:
+    """Closed-form solution from one switching instant: z(τ) = c e^{λτ} − g/λ (+ z0 + g τ on zero modes)."""
+
+    reg: _Region
+    coef: np.ndarray
+    z0: np.ndarray
+
+    def modal(self, tau: np.ndarray) -> np.ndarray:
+        r = self.reg
+        e = np.exp(np.multiply.outer(tau, r.lam))
+        z = e * self.coef - r.g_over_lam
+        if r.zero.any():
+            z[..., r.zero] = self.z0[r.zero] + np.multiply.outer(tau, r.g[r.zero])
+        return z
+
+    def hinge(self, i: int, tau: float) -> float:
+        return float((self.modal(np.asarray(tau)) @ self.reg.h[i]).real)
+
+    def hinge_rate(self, i: int, tau: float) -> float:
+        r = self.reg
+        zdot = np.exp(r.lam * tau) * (r.lam * self.z0 + r.g)
+        return float((zdot @ r.h[i]).real)
+
+    def state(self, tau: np.ndarray) -> np.ndarray:
+        return (self.modal(tau) @ self.reg.vec.T).real
+
+
+def _segment(reg: _Region, x: np.ndarray) -> _Segment:
+    z0 = reg.vinv @ x
+    coef = np.where(reg.zero, 0.0, z0 + reg.g_over_lam)
+    return _Segment(reg=reg, coef=coef, z0=z0)
+
+
+def _allowed_side(r: int, edge: float, band) -> float:
+    """+1 if the current region lies above ``edge``, −1 if below."""
+    if r == 0:
+        return -1.0 if edge == band[1] else 1.0
+    return 1.0 if r > 0 else -1.0
+
+
+def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, tb: float) -> float:
+    """First τ in [ta, tb] where δ_i leaves the allowed side of ``edge``.
+
+    δ(tb) is on the far side.  If δ(ta) sits on the edge (a segment that has
+    just switched there) the bracket starts at the extremum of δ between ta
+    and tb, so that the switch just made is not found again.
+    """
+    f = lambda s: seg.hinge(i, s) - edge
+    fa, fb = f(ta), f(tb)
+    tol = 1e-12 * max(abs(edge), 1e-3)
+    if side * fa <= tol:
+        if side * seg.hinge_rate(i, ta) <= 0 or seg.hinge_rate(i, ta) * seg.hinge_rate(i, tb) >= 0:
+            return ta                                  # leaves at once (a touch)
+        te = brentq(lambda s: seg.hinge_rate(i, s), ta, tb, xtol=1e-15)
+        fe = f(te)
+        if side * fe <= tol:
+            return ta
+        ta, fa = te, fe
+    if fa * fb >= 0:
+        return tb if abs(fb) < abs(fa) else ta
+    return brentq(f, ta, tb, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+
+
+@dataclass
+class ExactRun:
+    """Raw result of :func:`propagate_exact` on the output grid ``t``."""
+
+    t: np.ndarray
+    x: np.ndarray                 # (N, nt)
+    switch_times: list = field(default_factory=list)
+    diverged_at: float | None = None
+    forced_steps: int = 0
+    stopped: str = ""
+
+
+def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: str,
+                    hinge_bound: np.ndarray, state_bound: float, max_switches: int) -> ExactRun:
+    """Propagate from ``x0`` at ``t[0]`` over the uniform grid ``t`` exactly.
+
+    Parameters
+    ----------
+    ss : StateSpace
+    x0 : ndarray (N,)
+    t : ndarray (nt,)   output instants [s], uniform step
+    formulation : {"equivalent-stiffness", "offset-moment"}
+    hinge_bound : ndarray (n_el,)   |δ_e| [rad] beyond which the run is
+        declared diverged and stopped
+    state_bound : float   max |x| beyond which the run is declared diverged
+    max_switches : int    hard cap on the number of switches (never hangs)
+    """
+    check_concentrated(ss, "the exact piecewise-affine propagator")
+    els = ss.model.elements
+    ne = len(els)
+    hinge_rows = ss.hinge_rows()
+    rate_rows = np.array([ss.state_row(e.hinge_row, 1) for e in els]).reshape(ne, ss.n_states)
+    bands = np.array([freeplay_band(e.freeplay_rad, e.gap_center_rad) for e in els]).reshape(ne, 2)
+    cache: dict[tuple, _Region] = {}
+
+    def region_of(key):
+        if key not in cache:
+            a, f = region_system(ss, key, formulation)
+            cache[key] = _decompose(a, f, hinge_rows, rate_rows)
+        return cache[key]
+
+    nt = t.size
+    x_out = np.empty((ss.n_states, nt))
+    x_out[:, 0] = x0
+    d0 = hinge_rows @ x0
+    region = tuple(int(1 if d > hi else (-1 if d < lo else 0)) for d, (lo, hi) in zip(d0, bands))
+    run = ExactRun(t=t, x=x_out)
+    if np.any(np.abs(d0) > hinge_bound) or np.max(np.abs(x0)) > state_bound:
+        run.diverged_at = float(t[0])
+        run.t, run.x = t[:1], x_out[:, :1]
+        return run
+
+    t_s = float(t[0])
+    seg = _segment(region_of(region), np.asarray(x0, dtype=float))
+    k = 1
+    zero_len = 0
+    while k < nt:
+        idx = np.arange(k, min(k + CHUNK, nt))
+        tau = t[idx] - t_s
+        tau_prev = max(float(t[k - 1]) - t_s, 0.0)
+        xs = seg.state(tau)                       # (m, N)
+        dl = xs @ hinge_rows.T                    # (m, ne)
+        dv = xs @ rate_rows.T
+        # intervals j = 0..m-1 run from tau_full[j] to tau_full[j+1] = tau[j]
+        tau_full = np.concatenate(([tau_prev], tau))
+        cands = []                                # (interval, element, edge, tau_a, tau_b)
+        for i in range(ne):
+            lo, hi = bands[i]
+            r = region[i]
+            dl_full = np.concatenate(([seg.hinge(i, tau_prev)], dl[:, i]))
+            if r == 0:
+                viol = (dl[:, i] > hi) | (dl[:, i] < lo)
+            elif r > 0:
+                viol = dl[:, i] < hi
+            else:
+                viol = dl[:, i] > lo
+            j_v = int(np.argmax(viol)) if viol.any() else idx.size
+            if j_v < idx.size:
+                edge = (hi if dl[j_v, i] > hi else lo) if r == 0 else (hi if r > 0 else lo)
+                cands.append((j_v, i, edge, tau_full[j_v], tau_full[j_v + 1]))
+            # grazes: an extremum of δ between two samples that reaches beyond an edge
+            dv_full = np.concatenate(([seg.hinge_rate(i, tau_prev)], dv[:, i]))
+            for j in np.nonzero(dv_full[:-1] * dv_full[1:] < 0)[0]:
+                if j >= j_v:
+                    break
+                margin = (tau_full[j + 1] - tau_full[j]) * max(abs(dv_full[j]), abs(dv_full[j + 1]))
+                is_max = dv_full[j] > 0
+                if is_max and r <= 0:
+                    edge = hi if r == 0 else lo       # a maximum can leave upwards
+                elif not is_max and r >= 0:
+                    edge = lo if r == 0 else hi       # a minimum can leave downwards
+                else:
+                    continue
+                near = min(abs(edge - dl_full[j]), abs(edge - dl_full[j + 1]))
+                if near > margin:
+                    continue
+                te = brentq(lambda s: seg.hinge_rate(i, s), tau_full[j], tau_full[j + 1], xtol=1e-15)
+                de = seg.hinge(i, te)
+                if (is_max and de > edge) or (not is_max and de < edge):
+                    cands.append((int(j), i, edge, tau_full[j], te))
+                    break
+        first = min((c[0] for c in cands), default=idx.size)
+        # store samples before the crossing interval (or the whole chunk)
+        if first > 0:
+            bad = (np.abs(dl[:first]) > hinge_bound).any(axis=1) | (np.abs(xs[:first]).max(axis=1) > state_bound)
+            if bad.any():
+                jb = int(np.argmax(bad))
+                x_out[:, idx[:jb + 1]] = xs[:jb + 1].T
+                run.diverged_at = float(t[idx[jb]])
+                run.t, run.x = t[:idx[jb] + 1], x_out[:, :idx[jb] + 1]
+                return run
+            x_out[:, idx[:first]] = xs[:first].T
+        if not cands:
+            k = int(idx[-1]) + 1
+            continue
+        best = None
+        for j, i, edge, ta, tb in cands:
+            if j != first:
+                continue
+            ts = _first_crossing(seg, i, edge, _allowed_side(region[i], edge, bands[i]), ta, tb)
+            if best is None or ts < best[0]:
+                best = (ts, i, edge)
+        ts, i, edge = best
+        zero_len = zero_len + 1 if ts <= 1e-12 else 0
+        if zero_len > MAX_ZERO_LENGTH:
+            # tangent chattering at the edge: take a tiny forced step in the current region
+            ts = max(ts, 1e-9 * (t[1] - t[0]))
+            run.forced_steps += 1
+            zero_len = 0
+        x_s = seg.state(np.array([ts]))[0]
+        t_s += ts
+        run.switch_times.append(t_s)
+        if len(run.switch_times) > max_switches:
+            run.stopped = f"stopped after {max_switches} switches (chattering?) at t = {t_s:.6g} s"
+            n_ok = int(idx[first]) if first < idx.size else nt
+            run.t, run.x = t[:n_ok], x_out[:, :n_ok]
+            return run
+        r = list(region)
+        if r[i] == 0:
+            r[i] = 1 if edge == bands[i][1] else -1
+        else:
+            r[i] = 0
+        region = tuple(r)
+        seg = _segment(region_of(region), x_s)
+        k = int(idx[first])
+    return run
