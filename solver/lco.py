@@ -2,12 +2,14 @@
 
 Definitions (documented here because every number the app shows uses them):
 
-* **Converged window** — the run is cut into blocks of ``block_s`` seconds
-  (default 0.25 s); the window starts at the earliest block after which every
-  block's RMS hinge rotation stays within ±10 % of the median block RMS of the
-  last half of the run, and it always covers at least the last
-  ``min_fraction`` (default 25 %) of the run.  ``converged`` is False when no
-  such start exists before the last ``min_fraction``.
+* **Converged window** — the run is cut (from its end) into blocks of
+  ``block_s`` seconds or three periods of the dominant frequency, whichever is
+  longer; the window starts at the earliest block after which every block's
+  RMS and peak |δ| stay within ±2 % of their medians over the last half of
+  the run (±10 % if that never happens, as in chaotic motion), and it always
+  covers at least the last ``min_fraction`` (default 25 %) of the run.
+  ``converged`` is False when neither holds before the last
+  ``min_fraction``.
 * **Amplitude** — max |δ| over the window [rad]; **RMS** — √mean(δ²) over the
   window.
 * **Frequency** — the peak of the Hann-windowed, zero-padded spectrum of δ
@@ -93,24 +95,31 @@ def local_maxima(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _window_start(t, y, block_s, min_fraction):
+    """Earliest start after which every block's peak |δ| and RMS stay near their final values."""
     dt = t[1] - t[0]
+    half = y[y.size // 2:]
+    f = dominant_frequency(t[y.size // 2:], half)
+    if np.isfinite(f) and f > 0:
+        block_s = max(block_s, 3.0 / f)
     nb = max(int(round(block_s / dt)), 2)
     nblocks = y.size // nb
     latest = t[-1] - min_fraction * (t[-1] - t[0])
     if nblocks < 4:
         return t[0], True
-    rms = np.sqrt(np.mean(y[:nblocks * nb].reshape(nblocks, nb) ** 2, axis=1))
-    ref = np.median(rms[nblocks // 2:])
-    if ref == 0:
-        return latest, True
-    ok = np.abs(rms - ref) <= 0.10 * ref
-    # earliest block from which all later blocks are ok
-    bad = np.nonzero(~ok)[0]
-    first_ok = 0 if bad.size == 0 else bad[-1] + 1
-    start = t[0] + first_ok * nb * dt
-    if start > latest:
-        return latest, False
-    return start, True
+    blocks = y[y.size - nblocks * nb:].reshape(nblocks, nb)   # aligned to the end of the run
+    t0 = t[y.size - nblocks * nb]
+    stats = [np.sqrt(np.mean(blocks**2, axis=1)), np.abs(blocks).max(axis=1)]
+    for tol in (0.02, 0.10):
+        ok = np.ones(nblocks, bool)
+        for v in stats:
+            ref = np.median(v[nblocks // 2:])
+            ok &= np.abs(v - ref) <= tol * ref if ref > 0 else v == 0
+        bad = np.nonzero(~ok)[0]
+        first_ok = 0 if bad.size == 0 else bad[-1] + 1
+        start = t0 + first_ok * nb * dt
+        if start <= latest:
+            return (t[0] if first_ok == 0 else start), True
+    return latest, False
 
 
 def analyse_lco(t, hinge, freeplay_rad: float, gap_center_rad: float = 0.0, acceleration=None,

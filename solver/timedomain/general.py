@@ -89,6 +89,8 @@ def integrate_rk(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: str
         evs = []
         for i in range(ne):
             lo, hi = bands[i]
+            if hi <= lo:
+                continue                     # no freeplay: linear element, no switching
             r = region[i]
             spec = [(hi, 1.0), (lo, -1.0)] if r == 0 else ([(hi, -1.0)] if r > 0 else [(lo, 1.0)])
             for edge, direction in spec:
@@ -106,7 +108,8 @@ def integrate_rk(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: str
     run = RkRun(t=t, x=np.empty((ss.n_states, t.size)))
     run.x[:, 0] = x0
     d0 = rows @ x0
-    region = tuple(int(1 if d > hi else (-1 if d < lo else 0)) for d, (lo, hi) in zip(d0, bands))
+    region = tuple(1 if hi <= lo else int(1 if d > hi else (-1 if d < lo else 0))
+                   for d, (lo, hi) in zip(d0, bands))
     t_s, x_s = float(t[0]), np.asarray(x0, dtype=float)
     k = 1
     t_end = float(t[-1])

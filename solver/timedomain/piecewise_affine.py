@@ -175,7 +175,11 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
     x_out = np.empty((ss.n_states, nt))
     x_out[:, 0] = x0
     d0 = hinge_rows @ x0
-    region = tuple(int(1 if d > hi else (-1 if d < lo else 0)) for d, (lo, hi) in zip(d0, bands))
+    # an element without freeplay is linear: its region is fixed (+1, edge 0) and never switches
+    linear = bands[:, 1] <= bands[:, 0]
+    region = tuple(1 if lin else int(1 if d > hi else (-1 if d < lo else 0))
+                   for lin, d, (lo, hi) in zip(linear, d0, bands))
+    active = [i for i in range(ne) if not linear[i]]
     run = ExactRun(t=t, x=x_out)
     if np.any(np.abs(d0) > hinge_bound) or np.max(np.abs(x0)) > state_bound:
         run.diverged_at = float(t[0])
@@ -196,7 +200,7 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         # intervals j = 0..m-1 run from tau_full[j] to tau_full[j+1] = tau[j]
         tau_full = np.concatenate(([tau_prev], tau))
         cands = []                                # (interval, element, edge, tau_a, tau_b)
-        for i in range(ne):
+        for i in active:
             lo, hi = bands[i]
             r = region[i]
             dl_full = np.concatenate(([seg.hinge(i, tau_prev)], dl[:, i]))

@@ -1,0 +1,258 @@
+"""The ``freeplay`` command line: flutter, lco, df, sweep, validate.
+
+Human-readable output by default; ``--json`` prints one JSON document on
+stdout for scripts.  Inputs are in the units engineers use at the interface
+(degrees for freeplay, m/s for airspeed) and converted to SI at once.  Bad
+input exits with status 2 and a one-line message naming the parameter.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+
+import numpy as np
+
+__all__ = ["main", "build_parser"]
+
+
+def _finite(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}")
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return v
+    return conv
+
+
+def _speeds(text):
+    """'a:b:step' or 'v1,v2,...' → array [m/s]."""
+    try:
+        if ":" in text:
+            a, b, s = (float(x) for x in text.split(":"))
+            if not (s > 0 and b > a):
+                raise ValueError
+            return np.arange(a, b + 0.5 * s, s)
+        return np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--speeds must be 'start:stop:step' (m/s) or a comma list, got {text!r}")
+
+
+def _disturbance(args):
+    from solver.timedomain import Disturbance
+    kind = args.disturbance
+    amp = args.disturbance_amplitude
+    if kind == "plunge":
+        return Disturbance("modal", 0.01 if amp is None else amp, mode=0)
+    if kind == "modal":
+        return Disturbance("modal", 0.01 if amp is None else amp, mode=args.mode)
+    if kind == "hinge":
+        return Disturbance("hinge", math.radians(5.73 if amp is None else amp))
+    return Disturbance("pulse", math.radians(5.73 if amp is None else amp), duration_s=0.1)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def _print(doc, as_json, human):
+    if as_json:
+        json.dump(_jsonable(doc), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        human(doc)
+
+
+def cmd_flutter(args):
+    import models
+    from solver.study import flutter_analysis
+    m = models.build(args.model)
+    st = flutter_analysis(m, args.speeds, density_kg_m3=args.density, hinge_stiffness_factor=args.hinge_stiffness_factor)
+    doc = st.summary()
+    doc["model"] = m.name
+
+    def human(d):
+        if d["flutter_speed_m_s"] is None:
+            print(f"{m.name}: no flutter in the speed range (hinge stiffness x{args.hinge_stiffness_factor:g})")
+        else:
+            print(f"{m.name}: flutter at {d['flutter_speed_m_s']:.3f} m/s, {d['flutter_frequency_hz']:.3f} Hz "
+                  f"(p-k; RFA state space {d['statespace_flutter_speed_m_s']:.3f} m/s), "
+                  f"hinge stiffness x{args.hinge_stiffness_factor:g}")
+        for c in d["crossings"]:
+            print(f"  mode {c['mode'] + 1}: g = 0 at {c['speed_m_s']:.3f} m/s, {c['frequency_hz']:.3f} Hz "
+                  f"({'onset' if c['onset'] else 'restabilises'})")
+    _print(doc, args.json, human)
+
+
+def _lco_doc(st):
+    doc = st.summary()
+    return doc
+
+
+def cmd_lco(args):
+    import models
+    from solver.study import run_lco
+    m = models.build(args.model)
+    st = run_lco(m, args.speed, density_kg_m3=args.density, freeplay_rad=math.radians(args.freeplay_deg),
+                 disturbance=_disturbance(args), duration_s=args.duration, dt_s=args.dt,
+                 formulation=args.method, integrator=args.integrator)
+    doc = _lco_doc(st)
+    if args.csv:
+        r = st.result
+        names = [o.name for o in m.outputs]
+        with open(args.csv, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t_s"] + [f"hinge_{n}_rad" for n in r.element_names] +
+                       [f"{o.name}_{o.unit}" for o in m.outputs])
+            cols = [r.t] + list(r.hinge) + [r.output(n) for n in names]
+            for row in zip(*cols):
+                w.writerow([f"{v:.10g}" for v in row])
+        doc["csv"] = args.csv
+    if st.metrics.status == "diverges":
+        from solver.study import flutter_analysis
+        fl = flutter_analysis(m, density_kg_m3=args.density).flutter
+        doc["explanation"] = ("flutters at nominal stiffness" +
+                              (f": flutter speed {fl.speed_m_s:.3f} m/s" if fl is not None else ""))
+
+    def human(d):
+        print(f"{d['model']} at {d['speed_m_s']:g} m/s, freeplay ±{d['freeplay_deg'][st.element]:.3f} deg: "
+              f"{d['status']}" + (f" ({d['explanation']})" if "explanation" in d else ""))
+        if d["status"].startswith("lco"):
+            print(f"  hinge amplitude {d['hinge_amplitude_deg']:.3f} deg, RMS {d['hinge_rms_deg']:.3f} deg, "
+                  f"{d['frequency_hz']:.3f} Hz; acceleration RMS {d['acceleration_rms_g']:.4f} g; "
+                  f"allowable freeplay (0.12 g) ±{d['allowable_freeplay_deg']:.3f} deg")
+        print(f"  {d['integrator']} integrator, {d['n_switches']} switches, run time {d['run_time_s'] * 1e3:.1f} ms")
+    _print(doc, args.json, human)
+
+
+def cmd_df(args):
+    import models
+    from solver.study import describing_function_curve
+    m = models.build(args.model)
+    curve = describing_function_curve(m, args.speeds, density_kg_m3=args.density,
+                                      freeplay_rad=math.radians(args.freeplay_deg))
+    doc = curve.summary()
+    doc["model"] = m.name
+
+    def human(d):
+        print(f"{m.name}: describing-function LCO amplitude, freeplay ±{d['freeplay_deg']:.3f} deg")
+        for p in d["points"]:
+            print(f"  {p['speed_m_s']:8.3f} m/s  FS*={p['stiffness_ratio']:.4f}  {p['amplitude_deg']:7.3f} deg  "
+                  f"{p['frequency_hz']:6.3f} Hz  {'stable' if p['stable'] else 'unstable'}")
+    _print(doc, args.json, human)
+
+
+def cmd_sweep(args):
+    import models
+    from solver.study import run_lco
+    m = models.build(args.model)
+    rows = []
+    for v in args.speeds:
+        st = run_lco(m, float(v), density_kg_m3=args.density, freeplay_rad=math.radians(args.freeplay_deg),
+                     disturbance=_disturbance(args), duration_s=args.duration, dt_s=args.dt)
+        d = st.summary()
+        rows.append({k: d[k] for k in ("speed_m_s", "status", "period_multiplicity", "hinge_amplitude_deg",
+                                       "hinge_rms_deg", "frequency_hz", "acceleration_rms_g", "diverged_at_s")})
+    doc = {"model": m.name, "freeplay_deg": args.freeplay_deg, "rows": rows}
+
+    def human(d):
+        for r in d["rows"]:
+            print(f"{r['speed_m_s']:8.3f} m/s  {r['status']:16s}  RMS {r['hinge_rms_deg']:7.3f} deg  "
+                  f"{r['frequency_hz']:7.3f} Hz")
+    _print(doc, args.json, human)
+
+
+def cmd_validate(args):
+    from freeplay_app.validation import markdown, run_rows
+    rows = run_rows(args.only)
+    doc = {"rows": [r.as_dict() for r in rows]}
+    _print(doc, args.json, lambda d: print(markdown(rows)))
+    if args.strict and not all(r.passed for r in rows):
+        sys.exit(1)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import models
+    p = argparse.ArgumentParser(prog="freeplay", description="Control-surface freeplay LCO studies")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp, speed=False, freeplay=False, speeds=None):
+        sp.add_argument("--model", default=models.DEFAULT_MODEL, choices=sorted(models.MODELS))
+        sp.add_argument("--density", type=_finite("--density"), default=None, help="air density [kg/m^3]")
+        if speed:
+            sp.add_argument("--speed", type=_finite("--speed"), required=True, help="airspeed [m/s]")
+        if freeplay:
+            sp.add_argument("--freeplay-deg", type=_finite("--freeplay-deg"), default=2.12,
+                            help="freeplay, half gap [deg] (default 2.12)")
+        if speeds is not None:
+            sp.add_argument("--speeds", type=_speeds, default=speeds, help="'start:stop:step' or list [m/s]")
+        sp.add_argument("--json", action="store_true", help="print JSON")
+
+    def run_opts(sp):
+        sp.add_argument("--duration", type=_finite("--duration"), default=5.0, help="simulated time [s]")
+        sp.add_argument("--dt", type=_finite("--dt"), default=1e-3, help="output step [s]")
+        sp.add_argument("--disturbance", choices=["plunge", "modal", "hinge", "pulse"], default="plunge",
+                        help="initial disturbance (default: 1 cm plunge, reaches the LCO at 6.453-17.447 m/s)")
+        sp.add_argument("--disturbance-amplitude", type=_finite("--disturbance-amplitude"), default=None,
+                        help="m (plunge) / modal unit (modal) / deg (hinge, pulse)")
+        sp.add_argument("--mode", type=int, default=0, help="mode index for --disturbance modal")
+
+    sp = sub.add_parser("flutter", help="p-k flutter (V-g, V-f)")
+    common(sp, speeds=np.arange(1.0, 35.0, 0.25))
+    sp.add_argument("--hinge-stiffness-factor", type=_finite("--hinge-stiffness-factor"), default=1.0)
+    sp.set_defaults(func=cmd_flutter)
+
+    sp = sub.add_parser("lco", help="one time-domain freeplay run")
+    common(sp, speed=True, freeplay=True)
+    run_opts(sp)
+    sp.add_argument("--method", choices=["equivalent-stiffness", "offset-moment"], default="equivalent-stiffness")
+    sp.add_argument("--integrator", choices=["auto", "exact", "rk"], default="auto")
+    sp.add_argument("--csv", help="write the time histories to this CSV file")
+    sp.set_defaults(func=cmd_lco)
+
+    sp = sub.add_parser("df", help="describing-function LCO amplitude vs speed")
+    common(sp, freeplay=True, speeds=np.arange(1.0, 30.01, 0.5))
+    sp.set_defaults(func=cmd_df)
+
+    sp = sub.add_parser("sweep", help="time-domain runs over speeds (regime map)")
+    common(sp, freeplay=True, speeds=np.arange(3.0, 23.01, 0.5))
+    run_opts(sp)
+    sp.set_defaults(func=cmd_sweep)
+
+    sp = sub.add_parser("validate", help="validation rows against published references")
+    sp.add_argument("--only", help="one row name")
+    sp.add_argument("--json", action="store_true")
+    sp.add_argument("--strict", action="store_true", help="exit 1 if a row fails")
+    sp.set_defaults(func=cmd_validate)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.func(args)
+    except ValueError as exc:
+        print(f"freeplay: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,297 @@
+"""Validation rows: each compares one number of ours with a published reference.
+
+``freeplay validate [--only NAME] --json`` prints ``{"rows": [...]}``; every
+row has ``name, value, reference, unit, tolerance, passed, source`` (and
+``details`` with the numbers behind it).  ``tolerance`` is relative unless
+``tolerance_kind`` says ``"absolute"``.  ``docs/validation.md`` is generated
+from these rows by ``python -m freeplay_app.validation --markdown``.
+
+Later issues add rows by decorating a function with :func:`row`.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+import models
+from models.theodorsen import jones_roger_coefficients
+from solver.lco import analyse_lco
+from solver.pk import pk_flutter, statespace_flutter
+from solver.rfa import RogerRFA
+from solver.statespace import assemble_state_space
+from solver.study import describing_function_curve, flutter_analysis, prepare_rfa, run_lco
+from solver.timedomain import Disturbance, simulate
+
+__all__ = ["ValidationRow", "ROWS", "row", "run_rows", "markdown"]
+
+CONNER = "Conner, Tang, Dowell & Virgin, J. Fluids Struct. 11 (1997) 89-109"
+CONNER_FIG8 = CONNER + ", Fig. 8 (numerical RMS values read off the plot, about ±5 %)"
+DIMITRIADIS = "Dimitriadis, Introduction to Nonlinear Aeroelasticity (2017): Theodorsen aerodynamics, Conner's parameters"
+TANG = "Tang, Dowell & Virgin, J. Fluids Struct. 12 (1998), Table 1 (numerical)"
+GAP_RAD = np.deg2rad(4.24)          # Conner normalises by the full gap 2·δ0
+LCO_DISTURBANCE = Disturbance("modal", 0.01, mode=0)   # 1 cm plunge: reaches the LCO at all three speeds
+LCO_DURATION_S = 30.0
+
+
+@dataclass
+class ValidationRow:
+    name: str
+    value: float
+    reference: float
+    unit: str
+    tolerance: float
+    source: str
+    tolerance_kind: str = "relative"
+    details: dict = field(default_factory=dict)
+    command: str = ""
+
+    @property
+    def error(self) -> float:
+        if self.tolerance_kind == "absolute":
+            return abs(self.value - self.reference)
+        return abs(self.value - self.reference) / abs(self.reference)
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.value) and self.error <= self.tolerance)
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "value": self.value, "reference": self.reference, "unit": self.unit,
+                "tolerance": self.tolerance, "tolerance_kind": self.tolerance_kind, "error": self.error,
+                "passed": self.passed, "source": self.source, "details": self.details,
+                "command": self.command or f"freeplay validate --only {self.name} --json"}
+
+
+ROWS: dict[str, Callable[[], list[ValidationRow]]] = {}
+
+
+def row(*names: str):
+    """Register a function that returns the rows ``names`` (computed together)."""
+    def deco(fn):
+        for n in names:
+            ROWS[n] = fn
+        return fn
+    return deco
+
+
+def _flutter(model_name, factor, **kw):
+    m = models.build(model_name, **kw)
+    return flutter_analysis(m, np.arange(1.0, 35.0, 0.25), hinge_stiffness_factor=factor)
+
+
+@row("airfoil-flutter-speed", "airfoil-flutter-frequency")
+def _airfoil_flutter():
+    st = _flutter("airfoil-conner", 1.0)
+    th = _flutter("airfoil", 1.0)
+    th_3393 = _flutter("airfoil", 1.0, m_hh=3.393)
+    f = st.flutter
+    det = {
+        "parameters": "Conner Table A.1 (m_hh 3.393 kg/m), modal damping from the zeta values, exact Theodorsen GAFs, p-k",
+        "statespace_rfa_speed_m_s": st.summary()["statespace_flutter_speed_m_s"],
+        "thesis_matrices_m_hh_3.293": {"speed_m_s": th.flutter.speed_m_s, "frequency_hz": th.flutter.frequency_hz},
+        "thesis_matrices_m_hh_3.393": {"speed_m_s": th_3393.flutter.speed_m_s,
+                                       "frequency_hz": th_3393.flutter.frequency_hz},
+        "experiment": {"speed_m_s": 20.6, "frequency_hz": 5.47},
+    }
+    return [
+        ValidationRow("airfoil-flutter-speed", f.speed_m_s, 23.9, "m/s", 0.03, CONNER + " (numerical model)", details=det),
+        ValidationRow("airfoil-flutter-frequency", f.frequency_hz, 6.11, "Hz", 0.03, CONNER + " (numerical model)",
+                      details=det),
+    ]
+
+
+@row("airfoil-flutter-speed-free")
+def _airfoil_flutter_free():
+    st = _flutter("airfoil-conner", 0.0)
+    th = _flutter("airfoil", 0.0)
+    ons = [c for c in st.pk.crossings if c.onset]
+    offs = [c for c in st.pk.crossings if not c.onset]
+    det = {
+        "crossings_m_s": [(round(c.speed_m_s, 3), round(c.frequency_hz, 3), "onset" if c.onset else "restabilises")
+                          for c in st.pk.crossings],
+        "flap_pitch_onset_m_s": ons[1].speed_m_s if len(ons) > 1 else None, "flap_pitch_reference_m_s": 13.11,
+        "restabilisation_m_s": offs[0].speed_m_s if offs else None, "restabilisation_reference_m_s": 25.91,
+        "thesis_matrices_speed_m_s": th.flutter.speed_m_s,
+        "statespace_rfa_speed_m_s": st.summary()["statespace_flutter_speed_m_s"],
+        "Tang_1998_Peters_finite_state_m_s": 8.6,
+    }
+    return [ValidationRow("airfoil-flutter-speed-free", ons[0].speed_m_s, 6.85, "m/s", 0.03, DIMITRIADIS, details=det)]
+
+
+@row("airfoil-modes")
+def _airfoil_modes():
+    from scipy.linalg import eigh
+    m = models.build("airfoil-conner")
+    f = np.sqrt(eigh(m.gk_nominal, m.gm, eigvals_only=True)) / (2 * np.pi)
+    ref = np.array([4.455, 9.218, 19.442])
+    err = np.abs(f - ref) / ref
+    return [ValidationRow("airfoil-modes", float(err.max()), 0.0, "max relative error", 0.02, TANG,
+                          tolerance_kind="absolute",
+                          details={"ours_hz": f.round(4).tolist(), "reference_hz": ref.tolist()})]
+
+
+@row("airfoil-rfa-vs-jones")
+def _rfa_vs_jones():
+    m = models.build("airfoil-conner")
+    rfa = prepare_rfa(m)
+    roots, co = jones_roger_coefficients(0.127, -0.5, 0.5)
+    jones = RogerRFA(roots, co, 0.254, 0.0, m.gaf.k, 0.0, 0.0, np.zeros((3, 3)))
+    speeds = np.arange(1.0, 35.0, 0.25)
+    ours = statespace_flutter(m, rfa, 1.225, speeds)[0]
+    ref = statespace_flutter(m, jones, 1.225, speeds)[0]
+    return [ValidationRow(
+        "airfoil-rfa-vs-jones", ours.speed_m_s, ref.speed_m_s, "m/s", 0.02,
+        "Jones two-lag Wagner approximation in the state-space form of Edwards, Ashley & Breakwell (AIAA J. 1979)"
+        " — the aerodynamics Conner used",
+        details={"rfa_fit_max_error": rfa.max_error, "lag_roots": rfa.lag_roots.tolist(),
+                 "ours_frequency_hz": ours.frequency_hz, "jones_frequency_hz": ref.frequency_hz})]
+
+
+CONNER_LCO = {  # U: (A_rms, B_rms, H_rms, f_hz), Conner Fig. 8 as collected in reference_facts.md §1
+    6.453: (0.026, 0.38, 0.085, 4.7),
+    10.3: (0.07, 0.46, 0.20, 4.95),
+    17.447: (0.069, 0.63, 0.027, 11.5),
+}
+
+
+def _lco_rows(speed):
+    tol = 0.25 if speed == 10.3 else 0.15
+    out = {}
+    for name in ("airfoil-conner", "airfoil"):
+        st = run_lco(models.build(name), speed, disturbance=LCO_DISTURBANCE, duration_s=LCO_DURATION_S)
+        r = st.result
+        w = r.t >= st.metrics.window_start_s
+        rms = lambda y: float(np.sqrt(np.mean(y[w] ** 2)))
+        out[name] = {
+            "status": st.metrics.status, "period": st.metrics.period_multiplicity,
+            "A_rms": rms(r.output("pitch")) / GAP_RAD, "B_rms": rms(r.output("flap")) / GAP_RAD,
+            "H_rms": rms(r.output("plunge")) / 0.127 / GAP_RAD, "frequency_hz": st.metrics.frequency_hz,
+            "window_s": [st.metrics.window_start_s, st.metrics.window_end_s],
+        }
+    c = out["airfoil-conner"]
+    ref = CONNER_LCO[speed]
+    det = {"conner_parameters": c, "thesis_parameters": out["airfoil"],
+           "disturbance": "1 cm plunge (modal displacement of h)", "duration_s": LCO_DURATION_S,
+           "normalisation": "RMS / full gap 4.24 deg; plunge as h/b"}
+    src = CONNER_FIG8
+    base = f"airfoil-lco-{speed:g}"
+    return [
+        ValidationRow(base, c["B_rms"], ref[1], "flap RMS / gap", tol, src, details=det),
+        ValidationRow(base + "-pitch", c["A_rms"], ref[0], "pitch RMS / gap", tol, src, details=det),
+        ValidationRow(base + "-plunge", c["H_rms"], ref[2], "plunge RMS (h/b) / gap", tol, src, details=det),
+        ValidationRow(base + "-frequency", c["frequency_hz"], ref[3], "Hz", 0.05, src, details=det),
+    ]
+
+
+for _u in CONNER_LCO:
+    _names = [f"airfoil-lco-{_u:g}" + s for s in ("", "-pitch", "-plunge", "-frequency")]
+    row(*_names)(lambda u=_u: _lco_rows(u))
+
+
+@row("method-identity")
+def _method_identity():
+    m = models.build("airfoil")
+    rfa = prepare_rfa(m)
+    ss = assemble_state_space(m, rfa, 1.225, 17.447)
+    d = LCO_DISTURBANCE
+    es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
+    om = simulate(ss, d, duration_s=1.0, formulation="offset-moment", integrator="exact")
+    err = float(np.abs(es.hinge[0] - om.hinge[0]).max() / np.abs(om.hinge[0]).max())
+    return [ValidationRow(
+        "method-identity", err, 0.0, "max abs(Δδ) / max abs(δ) over 1 s", 1e-6,
+        "methodology §5: for a bush the equivalent-stiffness and offset-moment laws are the same function",
+        tolerance_kind="absolute",
+        details={"equivalent_stiffness": "RK (DOP853, rtol 1e-12) evaluating FS(δ)·GK_e every step",
+                 "offset_moment": "exact piecewise-affine propagator with offset moments",
+                 "speed_m_s": 17.447, "switches": [len(es.switch_times), len(om.switch_times)]})]
+
+
+@row("homogeneity")
+def _homogeneity():
+    m = models.build("airfoil")
+    st1 = run_lco(m, 17.447, disturbance=LCO_DISTURBANCE, duration_s=5.0)
+    m2 = m.with_freeplay(2 * m.elements[0].freeplay_rad)
+    st2 = run_lco(m2, 17.447, disturbance=LCO_DISTURBANCE.scaled(2.0), duration_s=5.0)
+    d1, d2 = st1.result.hinge[0], st2.result.hinge[0]
+    err = float(np.abs(d2 - 2 * d1).max() / np.abs(2 * d1).max())
+    m3 = m.with_freeplay(3 * m.elements[0].freeplay_rad)
+    st3 = run_lco(m3, 17.447, disturbance=LCO_DISTURBANCE.scaled(3.0), duration_s=5.0)
+    err3 = float(np.abs(st3.result.hinge[0] - 3 * d1).max() / np.abs(3 * d1).max())
+    a1, a2 = st1.metrics.acceleration_rms_g, st2.metrics.acceleration_rms_g
+    return [ValidationRow(
+        "homogeneity", err, 0.0, "max abs(δ(2δ0) − 2δ(δ0)) / max abs(2δ(δ0)) over 5 s", 1e-6,
+        "methodology §9-10: the freeplay system is homogeneous in δ0 and the disturbance",
+        tolerance_kind="absolute",
+        details={"factor_3_error": err3, "note": "a factor 2 is exact in binary floating point, so the "
+                 "factor-2 error is 0 to the last bit; the factor-3 error shows the rounding level",
+                 "acceleration_rms_ratio": a2 / a1, "allowable_freeplay_deg": [
+            np.rad2deg(st1.allowable_freeplay_rad), np.rad2deg(st2.allowable_freeplay_rad)]})]
+
+
+@row("df-vs-time-domain")
+def _df_vs_td():
+    m = models.build("airfoil")
+    speeds = [12.0, 14.0, 16.0, 17.447, 19.0, 21.0]
+    df = describing_function_curve(m, speeds)
+    pts = []
+    for v in speeds:
+        st = run_lco(m, v, disturbance=LCO_DISTURBANCE, duration_s=10.0)
+        stable = [p for p in df.points if p.speed_m_s == v and p.stable]
+        amp_df = max(p.amplitude_rad for p in stable) if stable else float("nan")
+        pts.append({"speed_m_s": v, "time_domain_deg": float(np.rad2deg(st.metrics.amplitude_rad)),
+                    "describing_function_deg": float(np.rad2deg(amp_df)),
+                    "time_domain_hz": st.metrics.frequency_hz,
+                    "describing_function_hz": max((p.frequency_hz for p in stable), default=float("nan"))})
+    errs = [abs(p["describing_function_deg"] - p["time_domain_deg"]) / p["time_domain_deg"] for p in pts]
+    return [ValidationRow(
+        "df-vs-time-domain", float(max(errs)), 0.0,
+        "max relative amplitude difference, high-frequency branch 12-21 m/s", 0.10,
+        "Tang, Dowell & Virgin 1998: describing function and time integration agree well where the LCO is "
+        "nearly harmonic; Dimitriadis: equivalent linearisation misses the aperiodic band",
+        tolerance_kind="absolute", details={"points": pts})]
+
+
+def run_rows(only: str | None = None) -> list[ValidationRow]:
+    """Compute all rows (or the one named ``only``)."""
+    if only is not None and only not in ROWS:
+        raise ValueError(f"no validation row {only!r}; available: {sorted(ROWS)}")
+    done, rows = set(), []
+    for name, fn in ROWS.items():
+        if (only is not None and name != only) or fn in done:
+            continue
+        done.add(fn)
+        rows.extend(r for r in fn() if only is None or r.name == only)
+    return rows
+
+
+def markdown(rows: list[ValidationRow]) -> str:
+    """The results table of ``docs/validation.md``."""
+    lines = ["| row | ours | reference | unit | error | tolerance | passed | source |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        tol = f"{r.tolerance:.0%}" if r.tolerance_kind == "relative" else f"{r.tolerance:g}"
+        err = f"{r.error:.1%}" if r.tolerance_kind == "relative" else f"{r.error:.2g}"
+        lines.append(f"| `{r.name}` | {r.value:.4g} | {r.reference:.4g} | {r.unit} | {err} | {tol} | "
+                     f"{'yes' if r.passed else '**no**'} | {r.source} |")
+    return "\n".join(lines)
+
+
+def _main(argv=None):
+    import argparse
+    p = argparse.ArgumentParser(description="print the validation table (markdown or JSON)")
+    p.add_argument("--only")
+    p.add_argument("--markdown", action="store_true")
+    a = p.parse_args(argv)
+    rows = run_rows(a.only)
+    if a.markdown:
+        print(markdown(rows))
+    else:
+        json.dump({"rows": [r.as_dict() for r in rows]}, sys.stdout, indent=1, default=float)
+
+
+if __name__ == "__main__":
+    _main()
