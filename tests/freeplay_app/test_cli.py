@@ -1,0 +1,66 @@
+"""The `freeplay` console script, run as a real subprocess."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+CLI = [sys.executable, "-m", "freeplay_app.cli"]
+
+
+def run(*args):
+    return subprocess.run(CLI + list(args), capture_output=True, text=True, timeout=300)
+
+
+def test_lco_json_default_case():
+    p = run("lco", "--model", "airfoil", "--speed", "17.447", "--freeplay-deg", "2.12", "--json")
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["status"].startswith("lco")
+    for key in ("hinge_amplitude_deg", "hinge_rms_deg", "frequency_hz", "run_time_s", "allowable_freeplay_deg"):
+        assert isinstance(d[key], float)
+    assert 11.0 < d["frequency_hz"] < 12.0 and d["hinge_amplitude_deg"] > 2.12
+
+
+def test_lco_offset_moment_and_csv(tmp_path):
+    f = tmp_path / "h.csv"
+    p = run("lco", "--speed", "10.3", "--method", "offset-moment", "--duration", "1", "--csv", str(f), "--json")
+    assert p.returncode == 0, p.stderr
+    lines = f.read_text().splitlines()
+    assert lines[0].startswith("t_s,hinge_flap_rad") and len(lines) == 1002
+
+
+def test_flutter_json():
+    p = run("flutter", "--model", "airfoil-conner", "--json")
+    d = json.loads(p.stdout)
+    assert abs(d["flutter_speed_m_s"] - 23.9) / 23.9 < 0.03 and len(d["vg_table"]) > 100
+    p0 = run("flutter", "--model", "airfoil-conner", "--hinge-stiffness-factor", "0", "--json")
+    assert json.loads(p0.stdout)["flutter_speed_m_s"] < 8.0
+
+
+def test_df_json():
+    d = json.loads(run("df", "--speeds", "10,17.447", "--json").stdout)
+    assert d["freeplay_deg"] == pytest.approx(2.12) and any(p["stable"] for p in d["points"])
+
+
+def test_diverging_case_is_a_result():
+    p = run("lco", "--speed", "26", "--json")
+    assert p.returncode == 0
+    d = json.loads(p.stdout)
+    assert d["status"] == "diverges" and "flutter speed" in d["explanation"] and d["diverged_at_s"] > 0
+
+
+@pytest.mark.parametrize("args, word", [
+    (["lco", "--speed", "-3"], "speed"), (["lco", "--speed", "10", "--freeplay-deg", "-1"], "freeplay"),
+    (["lco", "--speed", "nan"], "--speed"), (["lco", "--speed", "10", "--duration", "0"], "duration"),
+])
+def test_bad_input_exits_2_with_message(args, word):
+    p = run(*args)
+    assert p.returncode == 2 and word in p.stderr and "Traceback" not in p.stderr
+
+
+def test_validate_only_json():
+    d = json.loads(run("validate", "--only", "method-identity", "--json").stdout)
+    (r,) = d["rows"]
+    assert set(r) >= {"name", "value", "reference", "unit", "tolerance", "passed", "source"}
+    assert r["passed"] and r["value"] <= 1e-6

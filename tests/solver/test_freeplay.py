@@ -1,0 +1,39 @@
+import numpy as np
+import pytest
+
+from solver.freeplay import (actuator_stiffness_ratio, freeplay_moment, freeplay_region, series_stiffness,
+                             stiffness_ratio)
+
+
+def test_moment_law_three_branches():
+    d0, k = 0.02, 10.0
+    d = np.array([-0.05, -0.02, 0.0, 0.01, 0.02, 0.05])
+    np.testing.assert_allclose(freeplay_moment(d, k, d0), [k * (-0.03), 0, 0, 0, 0, k * 0.03])
+    np.testing.assert_array_equal(freeplay_region(d, d0), [-1, 0, 0, 0, 0, 1])
+
+
+def test_equivalent_stiffness_reproduces_moment():
+    d = np.linspace(-0.2, 0.2, 401)
+    fs = stiffness_ratio(d, 0.03)
+    np.testing.assert_allclose(fs * 7.0 * d, freeplay_moment(d, 7.0, 0.03), atol=1e-14)
+    assert np.all((fs >= 0) & (fs < 1))
+
+
+def test_asymmetric_gap():
+    np.testing.assert_allclose(freeplay_moment([0.04, -0.01, -0.03], 2.0, 0.02, 0.01), [0.02, 0.0, -0.04])  # band [-0.01, 0.03]
+
+
+def test_actuator_series_formula_closes():
+    k_act, k_mb, k_cb = 100.0, 400.0, 250.0
+    k_tot = series_stiffness(k_act, k_mb, k_cb)
+    assert k_tot == pytest.approx(1 / (1 / 100 + 1 / 400 + 1 / 250))
+    for fs_tot in [0.0, 0.1, 0.5, 0.9, 1.0]:
+        fs_act = actuator_stiffness_ratio(fs_tot, k_act, k_mb, k_cb)
+        k_eq = series_stiffness(fs_act * k_act, k_mb, k_cb) if fs_act > 0 else 0.0
+        assert k_eq == pytest.approx(fs_tot * k_tot, rel=1e-12)
+    assert actuator_stiffness_ratio(1.0, k_act, k_mb, k_cb) == pytest.approx(1.0)
+
+
+def test_actuator_rigid_backups_is_bush():
+    fs = np.linspace(0, 1, 11)
+    np.testing.assert_allclose(actuator_stiffness_ratio(fs, 5.0, np.inf, np.inf), fs)
