@@ -51,6 +51,7 @@ class _Region:
     g_over_lam: np.ndarray
     h: np.ndarray          # (ne, N) hinge rows in modal coordinates
     hv: np.ndarray         # (ne, N) hinge-rate rows in modal coordinates
+    powers: np.ndarray | None = None   # (CHUNK, N) e^{λ j dt}, set by the propagator
 
 
 def _decompose(a: np.ndarray, f: np.ndarray, hinge_rows: np.ndarray, rate_rows: np.ndarray) -> _Region:
@@ -73,6 +74,7 @@ class _Segment:
     reg: _Region
     coef: np.ndarray
     z0: np.ndarray
+    _scalar: dict = field(default_factory=dict)
 
     def modal(self, tau: np.ndarray) -> np.ndarray:
         r = self.reg
@@ -82,16 +84,69 @@ class _Segment:
             z[..., r.zero] = self.z0[r.zero] + np.multiply.outer(tau, r.g[r.zero])
         return z
 
+    def _coefficients(self, i: int):
+        """δ_i(τ) = Re Σ a e^{λτ} + d0 + d1 τ, δ_i'(τ) = Re Σ aλ e^{λτ} + d1."""
+        if i not in self._scalar:
+            r = self.reg
+            h = r.h[i]
+            a = self.coef * h
+            d0 = float((-(r.g_over_lam * h).sum() + (self.z0 * h)[r.zero].sum()).real)
+            d1 = float((r.g * h)[r.zero].sum().real)
+            self._scalar[i] = (a, a * r.lam, d0, d1)
+        return self._scalar[i]
+
     def hinge(self, i: int, tau: float) -> float:
-        return float((self.modal(np.asarray(tau)) @ self.reg.h[i]).real)
+        a, _, d0, d1 = self._coefficients(i)
+        return float((np.exp(self.reg.lam * tau) @ a).real) + d0 + d1 * tau
+
+    def hinge_pair(self, i: int, tau: float) -> tuple[float, float]:
+        """(δ_i(τ), δ_i'(τ)) with one exponential."""
+        a, al, d0, d1 = self._coefficients(i)
+        e = np.exp(self.reg.lam * tau)
+        return float((e @ a).real) + d0 + d1 * tau, float((e @ al).real) + d1
 
     def hinge_rate(self, i: int, tau: float) -> float:
-        r = self.reg
-        zdot = np.exp(r.lam * tau) * (r.lam * self.z0 + r.g)
-        return float((zdot @ r.h[i]).real)
+        _, al, _, d1 = self._coefficients(i)
+        return float((np.exp(self.reg.lam * tau) @ al).real) + d1
 
     def state(self, tau: np.ndarray) -> np.ndarray:
         return (self.modal(tau) @ self.reg.vec.T).real
+
+    def states_from(self, e: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """States (m, N) at ``tau`` given e = exp(outer(tau, λ)) already computed."""
+        r = self.reg
+        z = e * self.coef - r.g_over_lam
+        if r.zero.any():
+            z[:, r.zero] = self.z0[r.zero] + np.multiply.outer(tau, r.g[r.zero])
+        return (z @ r.vec.T).real
+
+    def hinge_table(self, elements: list[int]):
+        """(A (N, 2·ne), d0 (2·ne,), d1 (2·ne,)) with [δ..., δ'...] = Re(e^{λτ} A) + d0 + d1 τ."""
+        co = [self._coefficients(i) for i in elements]
+        a = np.stack([c[0] for c in co] + [c[1] for c in co], axis=1) if co else np.zeros((self.coef.size, 0))
+        d0 = np.array([c[2] for c in co] + [c[3] for c in co])
+        d1 = np.array([c[3] for c in co] + [0.0 for _ in co])
+        return a, d0, d1
+
+
+def _root(fdf, ta: float, tb: float, fa: float, fb: float) -> float:
+    """Root in [ta, tb] (fa·fb < 0) of f, with ``fdf(t) = (f, f')``: Newton, bisection as a guard."""
+    t = ta - fa * (tb - ta) / (fb - fa)
+    for _ in range(100):
+        ft, d = fdf(t)
+        if ft == 0.0:
+            return t
+        if (ft < 0) == (fa < 0):
+            ta, fa = t, ft
+        else:
+            tb, fb = t, ft
+        tn = t - ft / d if d != 0 else 0.5 * (ta + tb)
+        if not (ta < tn < tb):
+            tn = 0.5 * (ta + tb)
+        if abs(tn - t) <= 4e-16 * max(abs(t), 1e-300) or tb - ta <= 4e-16 * max(abs(tb), 1e-300):
+            return tn
+        t = tn
+    return t
 
 
 def _segment(reg: _Region, x: np.ndarray) -> _Segment:
@@ -127,7 +182,10 @@ def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, 
         ta, fa = te, fe
     if fa * fb >= 0:
         return tb if abs(fb) < abs(fa) else ta
-    return brentq(f, ta, tb, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    def fdf(s):
+        d, v = seg.hinge_pair(i, s)
+        return d - edge, v
+    return _root(fdf, ta, tb, fa, fb)
 
 
 @dataclass
@@ -165,10 +223,14 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
     bands = np.array([freeplay_band(e.freeplay_rad, e.gap_center_rad) for e in els]).reshape(ne, 2)
     cache: dict[tuple, _Region] = {}
 
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+
     def region_of(key):
         if key not in cache:
             a, f = region_system(ss, key, formulation)
-            cache[key] = _decompose(a, f, hinge_rows, rate_rows)
+            reg = _decompose(a, f, hinge_rows, rate_rows)
+            reg.powers = np.exp(np.multiply.outer(np.arange(CHUNK) * dt, reg.lam))
+            cache[key] = reg
         return cache[key]
 
     nt = t.size
@@ -188,38 +250,55 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
 
     t_s = float(t[0])
     seg = _segment(region_of(region), np.asarray(x0, dtype=float))
+    hv_seg = seg.hinge_table(active)
+    prev = np.concatenate([hinge_rows[active] @ x0, rate_rows[active] @ x0])   # δ, δ' at the last sample
+    na = len(active)
+    hb_min = float(hinge_bound[active].min()) if na else np.inf
     k = 1
     zero_len = 0
+    chunk = 16
+    k_seg = 0
+    seen: dict[tuple, int] = {}
     while k < nt:
-        idx = np.arange(k, min(k + CHUNK, nt))
-        tau = t[idx] - t_s
+        k_end = min(k + chunk, nt)
+        tau = t[k:k_end] - t_s
+        m = tau.size
         tau_prev = max(float(t[k - 1]) - t_s, 0.0)
-        xs = seg.state(tau)                       # (m, N)
-        dl = xs @ hinge_rows.T                    # (m, ne)
-        dv = xs @ rate_rows.T
+        # e^{λτ} on the uniform grid: e^{λτ_0} · e^{λ j dt} (a table per region)
+        e = np.exp(seg.reg.lam * tau[0]) * seg.reg.powers[:m]       # (m, N), reused for the states
+        dd = (e @ hv_seg[0]).real + hv_seg[1] + np.multiply.outer(tau, hv_seg[2])   # (m, 2·na): δ..., δ'...
         # intervals j = 0..m-1 run from tau_full[j] to tau_full[j+1] = tau[j]
-        tau_full = np.concatenate(([tau_prev], tau))
+        tau_full = np.empty(m + 1)
+        tau_full[0] = tau_prev
+        tau_full[1:] = tau
         cands = []                                # (interval, element, edge, tau_a, tau_b)
-        for i in active:
+        for ia, i in enumerate(active):
             lo, hi = bands[i]
             r = region[i]
-            dl_full = np.concatenate(([seg.hinge(i, tau_prev)], dl[:, i]))
+            dl = dd[:, ia]
             if r == 0:
-                viol = (dl[:, i] > hi) | (dl[:, i] < lo)
+                viol = (dl > hi) | (dl < lo)
             elif r > 0:
-                viol = dl[:, i] < hi
+                viol = dl < hi
             else:
-                viol = dl[:, i] > lo
-            j_v = int(np.argmax(viol)) if viol.any() else idx.size
-            if j_v < idx.size:
-                edge = (hi if dl[j_v, i] > hi else lo) if r == 0 else (hi if r > 0 else lo)
+                viol = dl > lo
+            j_v = int(viol.argmax()) if viol.any() else m
+            if j_v < m:
+                edge = (hi if dl[j_v] > hi else lo) if r == 0 else (hi if r > 0 else lo)
                 cands.append((j_v, i, edge, tau_full[j_v], tau_full[j_v + 1]))
             # grazes: an extremum of δ between two samples that reaches beyond an edge
-            dv_full = np.concatenate(([seg.hinge_rate(i, tau_prev)], dv[:, i]))
-            for j in np.nonzero(dv_full[:-1] * dv_full[1:] < 0)[0]:
+            dv_full = np.empty(m + 1)
+            dv_full[0] = prev[na + ia]
+            dv_full[1:] = dd[:, na + ia]
+            ext = np.flatnonzero(dv_full[:-1] * dv_full[1:] < 0)
+            if ext.size == 0:
+                continue
+            dl_full = np.empty(m + 1)
+            dl_full[0] = prev[ia]
+            dl_full[1:] = dl
+            for j in ext:
                 if j >= j_v:
                     break
-                margin = (tau_full[j + 1] - tau_full[j]) * max(abs(dv_full[j]), abs(dv_full[j + 1]))
                 is_max = dv_full[j] > 0
                 if is_max and r <= 0:
                     edge = hi if r == 0 else lo       # a maximum can leave upwards
@@ -227,27 +306,33 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
                     edge = lo if r == 0 else hi       # a minimum can leave downwards
                 else:
                     continue
-                near = min(abs(edge - dl_full[j]), abs(edge - dl_full[j + 1]))
-                if near > margin:
+                margin = (tau_full[j + 1] - tau_full[j]) * max(abs(dv_full[j]), abs(dv_full[j + 1]))
+                if min(abs(edge - dl_full[j]), abs(edge - dl_full[j + 1])) > margin:
                     continue
                 te = brentq(lambda s: seg.hinge_rate(i, s), tau_full[j], tau_full[j + 1], xtol=1e-15)
                 de = seg.hinge(i, te)
                 if (is_max and de > edge) or (not is_max and de < edge):
                     cands.append((int(j), i, edge, tau_full[j], te))
                     break
-        first = min((c[0] for c in cands), default=idx.size)
+        first = min((c[0] for c in cands), default=m)
         # store samples before the crossing interval (or the whole chunk)
         if first > 0:
-            bad = (np.abs(dl[:first]) > hinge_bound).any(axis=1) | (np.abs(xs[:first]).max(axis=1) > state_bound)
-            if bad.any():
+            xs = seg.states_from(e[:first], tau[:first])
+            if np.abs(dd[:first, :na]).max(initial=0.0) > hb_min or np.abs(xs).max() > state_bound:
+                bad = (np.abs(dd[:first, :na]) > hinge_bound[active]).any(axis=1) | (np.abs(xs).max(axis=1) > state_bound)
+            else:
+                bad = None
+            if bad is not None and bad.any():
                 jb = int(np.argmax(bad))
-                x_out[:, idx[:jb + 1]] = xs[:jb + 1].T
-                run.diverged_at = float(t[idx[jb]])
-                run.t, run.x = t[:idx[jb] + 1], x_out[:, :idx[jb] + 1]
+                x_out[:, k:k + jb + 1] = xs[:jb + 1].T
+                run.diverged_at = float(t[k + jb])
+                run.t, run.x = t[:k + jb + 1], x_out[:, :k + jb + 1]
                 return run
-            x_out[:, idx[:first]] = xs[:first].T
+            x_out[:, k:k + first] = xs.T
+            prev = dd[first - 1]
         if not cands:
-            k = int(idx[-1]) + 1
+            k = k_end
+            chunk = min(2 * chunk, CHUNK)
             continue
         best = None
         for j, i, edge, ta, tb in cands:
@@ -268,15 +353,20 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         run.switch_times.append(t_s)
         if len(run.switch_times) > max_switches:
             run.stopped = f"stopped after {max_switches} switches (chattering?) at t = {t_s:.6g} s"
-            n_ok = int(idx[first]) if first < idx.size else nt
-            run.t, run.x = t[:n_ok], x_out[:, :n_ok]
+            run.t, run.x = t[:k + first], x_out[:, :k + first]
             return run
         r = list(region)
         if r[i] == 0:
             r[i] = 1 if edge == bands[i][1] else -1
         else:
             r[i] = 0
+        seen[region] = k + first - k_seg
         region = tuple(r)
         seg = _segment(region_of(region), x_s)
-        k = int(idx[first])
+        hv_seg = seg.hinge_table(active)
+        prev = np.concatenate([hinge_rows[active] @ x_s, rate_rows[active] @ x_s])
+        k = k + first
+        # guess this segment's length from the last one in the same region
+        chunk = max(8, min(CHUNK, int(1.25 * seen.get(region, 12)) + 4))
+        k_seg = k
     return run
