@@ -232,27 +232,35 @@ def _homogeneity():
             np.rad2deg(st1.allowable_freeplay_rad), np.rad2deg(st2.allowable_freeplay_rad)]})]
 
 
-@row("df-vs-time-domain")
-def _df_vs_td():
-    m = models.build("airfoil")
-    speeds = [12.0, 14.0, 16.0, 17.447, 19.0, 21.0]
-    df = describing_function_curve(m, speeds)
+def _df_td_points(m, speeds, df):
     pts = []
     for v in speeds:
         st = run_lco(m, v, disturbance=LCO_DISTURBANCE, duration_s=10.0)
         stable = [p for p in df.points if p.speed_m_s == v and p.stable]
         amp_df = max(p.amplitude_rad for p in stable) if stable else float("nan")
-        pts.append({"speed_m_s": v, "time_domain_deg": float(np.rad2deg(st.metrics.amplitude_rad)),
+        pts.append({"speed_m_s": v, "status": st.metrics.status,
+                    "time_domain_deg": float(np.rad2deg(st.metrics.amplitude_rad)),
                     "describing_function_deg": float(np.rad2deg(amp_df)),
                     "time_domain_hz": st.metrics.frequency_hz,
                     "describing_function_hz": max((p.frequency_hz for p in stable), default=float("nan"))})
+    return pts
+
+
+@row("df-vs-time-domain")
+def _df_vs_td():
+    m = models.build("airfoil")
+    high = [12.0, 14.0, 16.0, 17.447, 19.0, 21.0]
+    low = [5.0, 6.453, 8.0, 9.0, 10.3]
+    df = describing_function_curve(m, high + low)
+    pts = _df_td_points(m, high, df)
+    low_pts = _df_td_points(m, low, df)
     errs = [abs(p["describing_function_deg"] - p["time_domain_deg"]) / p["time_domain_deg"] for p in pts]
     return [ValidationRow(
         "df-vs-time-domain", float(max(errs)), 0.0,
         "max relative amplitude difference, high-frequency branch 12-21 m/s", 0.10,
         "Tang, Dowell & Virgin 1998: describing function and time integration agree well where the LCO is "
         "nearly harmonic; Dimitriadis: equivalent linearisation misses the aperiodic band",
-        tolerance_kind="absolute", details={"points": pts})]
+        tolerance_kind="absolute", details={"points": pts, "low_frequency_branch": low_pts})]
 
 
 def run_rows(only: str | None = None) -> list[ValidationRow]:
@@ -280,12 +288,73 @@ def markdown(rows: list[ValidationRow]) -> str:
     return "\n".join(lines)
 
 
+def write_document(path: str) -> None:
+    """Fill ``docs/validation.template.md`` with freshly computed rows and write ``path``."""
+    import datetime
+    import runpy
+    from pathlib import Path
+
+    import scipy
+
+    rows = run_rows()
+    by = {r.name: r for r in rows}
+    tpl = (Path(__file__).resolve().parent.parent / "docs" / "validation.template.md").read_text()
+    d_nom = by["airfoil-flutter-speed"].details
+    d_free = by["airfoil-flutter-speed-free"].details
+    fmt = lambda v, f: f"{v:.2f} m/s, {f:.2f} Hz"
+    lco = ["| U (m/s) | quantity | ours, Conner set | reference (Conner Fig. 8) | ours, thesis matrices |",
+           "|---|---|---|---|---|"]
+    for u in CONNER_LCO:
+        det = by[f"airfoil-lco-{u:g}"].details
+        c, t = det["conner_parameters"], det["thesis_parameters"]
+        ref = CONNER_LCO[u]
+        for key, i in (("A_rms", 0), ("B_rms", 1), ("H_rms", 2), ("frequency_hz", 3)):
+            lco.append(f"| {u:g} | {key} | {c[key]:.4g} | {ref[i]:g} | {t[key]:.4g} |")
+        lco.append(f"| {u:g} | character | {c['status']}" + (f" (period {c['period']})" if c["period"] else "") +
+                   f" | {'non-periodic' if u == 10.3 else 'periodic'} | {t['status']}" +
+                   (f" (period {t['period']})" if t["period"] else "") + " |")
+    dft = by["df-vs-time-domain"].details
+    lco.append("")
+    lco.append("Describing function vs time domain on the low-frequency branch (thesis matrices):")
+    lco.append("")
+    lco.append("| U (m/s) | time domain max abs(δ) (deg) | describing function (deg) | character |")
+    lco.append("|---|---|---|---|")
+    for p in dft["low_frequency_branch"]:
+        lco.append(f"| {p['speed_m_s']:g} | {p['time_domain_deg']:.3f} | {p['describing_function_deg']:.3f} | "
+                   f"{p['status']} |")
+    bench = runpy.run_path(str(Path(__file__).resolve().parent.parent / "bench" / "solver_speed.py"),
+                           run_name="bench")["run"](repeats=5)
+    btab = ["| case | ours (ms) | baseline (ms) | speedup | error | baseline error |", "|---|---|---|---|---|---|"]
+    for c in bench["cases"]:
+        btab.append(f"| {c['name']} | {c['time_s'] * 1e3:.1f} | {c['baseline_time_s'] * 1e3:.0f} | "
+                    f"{c['speedup']:.0f}x | {c['error']:.1e} | {c['baseline_error']:.1e} |")
+    subs = {
+        "{{DATE}}": datetime.date.today().isoformat(), "{{NUMPY}}": np.__version__, "{{SCIPY}}": scipy.__version__,
+        "{{TABLE}}": markdown(rows),
+        "{{F_NOM}}": fmt(by["airfoil-flutter-speed"].value, by["airfoil-flutter-frequency"].value),
+        "{{F_NOM_TH}}": fmt(d_nom["thesis_matrices_m_hh_3.293"]["speed_m_s"],
+                            d_nom["thesis_matrices_m_hh_3.293"]["frequency_hz"]),
+        "{{F_NOM_TH3393}}": fmt(d_nom["thesis_matrices_m_hh_3.393"]["speed_m_s"],
+                                d_nom["thesis_matrices_m_hh_3.393"]["frequency_hz"]),
+        "{{F_FREE}}": " / ".join(f"{c[0]:.2f}" for c in d_free["crossings_m_s"]) + " m/s",
+        "{{F_FREE_TH}}": f"{d_free['thesis_matrices_speed_m_s']:.2f} m/s (first onset)",
+        "{{LCO_TABLE}}": "\n".join(lco), "{{BENCH}}": "\n".join(btab),
+    }
+    for k, v in subs.items():
+        tpl = tpl.replace(k, v)
+    Path(path).write_text(tpl)
+
+
 def _main(argv=None):
     import argparse
     p = argparse.ArgumentParser(description="print the validation table (markdown or JSON)")
     p.add_argument("--only")
     p.add_argument("--markdown", action="store_true")
+    p.add_argument("--write", help="write the full validation document (docs/validation.md)")
     a = p.parse_args(argv)
+    if a.write:
+        write_document(a.write)
+        return
     rows = run_rows(a.only)
     if a.markdown:
         print(markdown(rows))
