@@ -122,16 +122,29 @@ class _Segment:
 
     def hinge_table(self, elements: list[int]):
         """(A (N, 2·ne), d0 (2·ne,), d1 (2·ne,)) with [δ..., δ'...] = Re(e^{λτ} A) + d0 + d1 τ."""
-        co = [self._coefficients(i) for i in elements]
-        a = np.stack([c[0] for c in co] + [c[1] for c in co], axis=1) if co else np.zeros((self.coef.size, 0))
-        d0 = np.array([c[2] for c in co] + [c[3] for c in co])
-        d1 = np.array([c[3] for c in co] + [0.0 for _ in co])
-        return a, d0, d1
+        r = self.reg
+        h = r.h[elements]                                  # (ne, N)
+        a = self.coef * h
+        d0 = -(r.g_over_lam * h).sum(axis=1).real
+        d1 = np.zeros(len(elements))
+        if r.zero.any():
+            d0 = d0 + (self.z0 * h)[:, r.zero].sum(axis=1).real
+            d1 = (r.g * h)[:, r.zero].sum(axis=1).real
+        return (np.concatenate([a, a * r.lam]).T, np.concatenate([d0, d1]),
+                np.concatenate([d1, np.zeros(len(elements))]))
+
+    def state_at(self, tau: float) -> np.ndarray:
+        """The state (N,) at one instant."""
+        r = self.reg
+        z = np.exp(r.lam * tau) * self.coef - r.g_over_lam
+        if r.zero.any():
+            z[r.zero] = self.z0[r.zero] + tau * r.g[r.zero]
+        return (r.vec @ z).real
 
 
-def _root(fdf, ta: float, tb: float, fa: float, fb: float) -> float:
+def _root(fdf, ta: float, tb: float, fa: float, fb: float, t0: float | None = None) -> float:
     """Root in [ta, tb] (fa·fb < 0) of f, with ``fdf(t) = (f, f')``: Newton, bisection as a guard."""
-    t = ta - fa * (tb - ta) / (fb - fa)
+    t = ta - fa * (tb - ta) / (fb - fa) if t0 is None or not (ta < t0 < tb) else t0
     for _ in range(100):
         ft, d = fdf(t)
         if ft == 0.0:
@@ -162,30 +175,51 @@ def _allowed_side(r: int, edge: float, band) -> float:
     return 1.0 if r > 0 else -1.0
 
 
-def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, tb: float) -> float:
+def _hermite_guess(ta, tb, fa, da, fb, db) -> float:
+    """Root in (ta, tb) of the cubic Hermite interpolant of f (fa·fb < 0)."""
+    h = tb - ta
+    t = -fa / (fb - fa)                         # linear guess on [0, 1]
+    for _ in range(6):
+        t2, t3 = t * t, t * t * t
+        p = (2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * h * da + (-2 * t3 + 3 * t2) * fb + (t3 - t2) * h * db
+        dp = (6 * t2 - 6 * t) * fa + (3 * t2 - 4 * t + 1) * h * da + (-6 * t2 + 6 * t) * fb + (3 * t2 - 2 * t) * h * db
+        if dp == 0:
+            break
+        t = min(max(t - p / dp, 0.0), 1.0)
+    return ta + t * h
+
+
+def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, tb: float,
+                    ends: tuple | None = None) -> float:
     """First τ in [ta, tb] where δ_i leaves the allowed side of ``edge``.
 
     δ(tb) is on the far side.  If δ(ta) sits on the edge (a segment that has
     just switched there) the bracket starts at the extremum of δ between ta
-    and tb, so that the switch just made is not found again.
+    and tb, so that the switch just made is not found again.  ``ends`` =
+    (δ(ta), δ'(ta), δ(tb), δ'(tb)) when already known (output samples); the
+    root is then started from the cubic Hermite interpolant.
     """
-    f = lambda s: seg.hinge(i, s) - edge
-    fa, fb = f(ta), f(tb)
+    if ends is None:
+        (fa, da), (fb, db) = seg.hinge_pair(i, ta), seg.hinge_pair(i, tb)
+    else:
+        fa, da, fb, db = ends
+    fa, fb = fa - edge, fb - edge
     tol = 1e-12 * max(abs(edge), 1e-3)
     if side * fa <= tol:
-        if side * seg.hinge_rate(i, ta) <= 0 or seg.hinge_rate(i, ta) * seg.hinge_rate(i, tb) >= 0:
+        if side * da <= 0 or da * db >= 0:
             return ta                                  # leaves at once (a touch)
         te = brentq(lambda s: seg.hinge_rate(i, s), ta, tb, xtol=1e-15)
-        fe = f(te)
+        fe = seg.hinge(i, te) - edge
         if side * fe <= tol:
             return ta
-        ta, fa = te, fe
+        ta, fa, da = te, fe, 0.0
     if fa * fb >= 0:
         return tb if abs(fb) < abs(fa) else ta
+
     def fdf(s):
         d, v = seg.hinge_pair(i, s)
         return d - edge, v
-    return _root(fdf, ta, tb, fa, fb)
+    return _root(fdf, ta, tb, fa, fb, _hermite_guess(ta, tb, fa, da, fb, db))
 
 
 @dataclass
@@ -266,7 +300,9 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         tau_prev = max(float(t[k - 1]) - t_s, 0.0)
         # e^{λτ} on the uniform grid: e^{λτ_0} · e^{λ j dt} (a table per region)
         e = np.exp(seg.reg.lam * tau[0]) * seg.reg.powers[:m]       # (m, N), reused for the states
-        dd = (e @ hv_seg[0]).real + hv_seg[1] + np.multiply.outer(tau, hv_seg[2])   # (m, 2·na): δ..., δ'...
+        dd = (e @ hv_seg[0]).real + hv_seg[1]                          # (m, 2·na): δ..., δ'...
+        if hv_seg[2].any():
+            dd += np.multiply.outer(tau, hv_seg[2])
         # intervals j = 0..m-1 run from tau_full[j] to tau_full[j+1] = tau[j]
         tau_full = np.empty(m + 1)
         tau_full[0] = tau_prev
@@ -285,7 +321,11 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
             j_v = int(viol.argmax()) if viol.any() else m
             if j_v < m:
                 edge = (hi if dl[j_v] > hi else lo) if r == 0 else (hi if r > 0 else lo)
-                cands.append((j_v, i, edge, tau_full[j_v], tau_full[j_v + 1]))
+                if j_v > 0:
+                    ends = (dl[j_v - 1], dd[j_v - 1, na + ia], dl[j_v], dd[j_v, na + ia])
+                else:
+                    ends = (prev[ia], prev[na + ia], dl[0], dd[0, na + ia])
+                cands.append((j_v, i, edge, tau_full[j_v], tau_full[j_v + 1], ends))
             # grazes: an extremum of δ between two samples that reaches beyond an edge
             dv_full = np.empty(m + 1)
             dv_full[0] = prev[na + ia]
@@ -312,7 +352,7 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
                 te = brentq(lambda s: seg.hinge_rate(i, s), tau_full[j], tau_full[j + 1], xtol=1e-15)
                 de = seg.hinge(i, te)
                 if (is_max and de > edge) or (not is_max and de < edge):
-                    cands.append((int(j), i, edge, tau_full[j], te))
+                    cands.append((int(j), i, edge, tau_full[j], te, None))
                     break
         first = min((c[0] for c in cands), default=m)
         # store samples before the crossing interval (or the whole chunk)
@@ -335,10 +375,10 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
             chunk = min(2 * chunk, CHUNK)
             continue
         best = None
-        for j, i, edge, ta, tb in cands:
+        for j, i, edge, ta, tb, ends in cands:
             if j != first:
                 continue
-            ts = _first_crossing(seg, i, edge, _allowed_side(region[i], edge, bands[i]), ta, tb)
+            ts = _first_crossing(seg, i, edge, _allowed_side(region[i], edge, bands[i]), ta, tb, ends)
             if best is None or ts < best[0]:
                 best = (ts, i, edge)
         ts, i, edge = best
@@ -348,7 +388,7 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
             ts = max(ts, 1e-9 * (t[1] - t[0]))
             run.forced_steps += 1
             zero_len = 0
-        x_s = seg.state(np.array([ts]))[0]
+        x_s = seg.state_at(ts)
         t_s += ts
         run.switch_times.append(t_s)
         if len(run.switch_times) > max_switches:
