@@ -4,7 +4,7 @@ Baseline: scipy ``solve_ivp`` RK45 with event detection at the freeplay edges,
 rtol 1e-8, atol 1e-10 (the stand-in for the thesis's ode45 with zero-crossing
 detection), run through the same front end (``integrator="rk"``).
 Reference for accuracy: DOP853 at rtol 1e-13, atol 1e-15, over the first 0.5 s.
-Speed: wall time of the integration of 5 s simulated (median of repeats,
+Speed: wall time of the integration of 5 s simulated (best of repeats, as timeit does,
 both measured in this run, so the ratio is meaningful on a noisy machine).
 
     python bench/solver_speed.py [--json] [--repeats N]
@@ -32,7 +32,7 @@ def _time(fn, repeats):
         tic = time.perf_counter()
         fn()
         out.append(time.perf_counter() - tic)
-    return float(np.median(out))
+    return float(np.min(out))
 
 
 def run(repeats: int = 7, baseline_repeats: int = 2) -> dict:

@@ -43,18 +43,22 @@ class NotDiagonalizableError(RuntimeError):
 
 @dataclass
 class _Region:
-    lam: np.ndarray
-    vec: np.ndarray
+    """Eigen-decomposition of one region's A and the tables the propagator reuses."""
+
+    lam: np.ndarray        # (N,) eigenvalues [1/s]
+    vec: np.ndarray        # (N, N) eigenvectors
     vinv: np.ndarray
-    g: np.ndarray
-    zero: np.ndarray
-    g_over_lam: np.ndarray
-    h: np.ndarray          # (ne, N) hinge rows in modal coordinates
-    hv: np.ndarray         # (ne, N) hinge-rate rows in modal coordinates
-    powers: np.ndarray | None = None   # (CHUNK, N) e^{λ j dt}, set by the propagator
+    g: np.ndarray          # V⁻¹ f
+    zero: np.ndarray       # eigenvalues treated as exactly 0
+    any_zero: bool
+    g_over_lam: np.ndarray  # g/λ (0 on zero modes)
+    h: np.ndarray          # (n_el, N) hinge rows in modal coordinates
+    h2: np.ndarray         # (2·na, N) [h; h·λ] of the active elements: δ and δ' coefficients
+    d0: np.ndarray         # (2·na,) constant parts of [δ; δ'] from the forcing
+    powers: np.ndarray     # (CHUNK, N) e^{λ j dt}
 
 
-def _decompose(a: np.ndarray, f: np.ndarray, hinge_rows: np.ndarray, rate_rows: np.ndarray) -> _Region:
+def _decompose(a, f, hinge_rows, active, dt) -> _Region:
     lam, vec = np.linalg.eig(a)
     cond = np.linalg.cond(vec)
     if not np.isfinite(cond) or cond > MAX_CONDITION:
@@ -63,81 +67,83 @@ def _decompose(a: np.ndarray, f: np.ndarray, hinge_rows: np.ndarray, rate_rows: 
     g = vinv @ f
     zero = np.abs(lam) <= ZERO_EIG
     gl = np.where(zero, 0.0, g / np.where(zero, 1.0, lam))
-    return _Region(lam=lam, vec=vec, vinv=vinv, g=g, zero=zero, g_over_lam=gl,
-                   h=hinge_rows @ vec, hv=rate_rows @ vec)
+    h = hinge_rows @ vec
+    ha = h[active]
+    h2 = np.concatenate([ha, ha * lam])
+    d0 = np.concatenate([-(ha @ gl).real, (ha[:, zero] @ g[zero]).real])
+    return _Region(lam=lam, vec=vec, vinv=vinv, g=g, zero=zero, any_zero=bool(zero.any()), g_over_lam=gl,
+                   h=h, h2=h2, d0=d0, powers=np.exp(np.multiply.outer(np.arange(CHUNK) * dt, lam)))
 
 
-@dataclass
 class _Segment:
-    """Closed-form solution from one switching instant: z(τ) = c e^{λτ} − g/λ (+ z0 + g τ on zero modes)."""
+    """Closed-form solution from one switching instant.
 
-    reg: _Region
-    coef: np.ndarray
-    z0: np.ndarray
-    _scalar: dict = field(default_factory=dict)
+    z(τ) = c e^{λτ} − g/λ with c = z(0) + g/λ on regular modes, and
+    z(τ) = z(0) + g τ on zero modes.  ``table`` gives [δ; δ'] of the active
+    elements as Re(e^{λτ} · table) + d0 (+ d1 τ on zero modes).
+    """
+
+    __slots__ = ("reg", "coef", "z0", "table", "d0", "d1", "_pairs")
+
+    def __init__(self, reg: _Region, x: np.ndarray):
+        self.reg = reg
+        self.z0 = z0 = reg.vinv @ x
+        self.coef = z0 + reg.g_over_lam
+        self.d0 = reg.d0
+        self.d1 = None
+        if reg.any_zero:
+            self.coef[reg.zero] = 0.0
+            na = reg.h2.shape[0] // 2
+            hz = reg.h2[:na][:, reg.zero]
+            self.d0 = reg.d0 + np.concatenate([(hz @ z0[reg.zero]).real, np.zeros(na)])
+            self.d1 = np.concatenate([(hz @ reg.g[reg.zero]).real, np.zeros(na)])
+        self.table = (self.coef * reg.h2).T            # (N, 2·na)
+        self._pairs = {}
 
     def modal(self, tau: np.ndarray) -> np.ndarray:
         r = self.reg
-        e = np.exp(np.multiply.outer(tau, r.lam))
-        z = e * self.coef - r.g_over_lam
-        if r.zero.any():
+        z = np.exp(np.multiply.outer(tau, r.lam)) * self.coef - r.g_over_lam
+        if r.any_zero:
             z[..., r.zero] = self.z0[r.zero] + np.multiply.outer(tau, r.g[r.zero])
         return z
 
-    def _coefficients(self, i: int):
-        """δ_i(τ) = Re Σ a e^{λτ} + d0 + d1 τ, δ_i'(τ) = Re Σ aλ e^{λτ} + d1."""
-        if i not in self._scalar:
-            r = self.reg
-            h = r.h[i]
-            a = self.coef * h
-            d0 = float((-(r.g_over_lam * h).sum() + (self.z0 * h)[r.zero].sum()).real)
-            d1 = float((r.g * h)[r.zero].sum().real)
-            self._scalar[i] = (a, a * r.lam, d0, d1)
-        return self._scalar[i]
+    def pair(self, j: int, tau: float) -> tuple[float, float]:
+        """(δ, δ') of active element number ``j`` at τ (one exponential)."""
+        p = self._pairs.get(j)
+        if p is None:
+            na = self.table.shape[1] // 2
+            p = self._pairs[j] = (self.table[:, [j, na + j]], float(self.d0[j]), float(self.d0[na + j]),
+                                  0.0 if self.d1 is None else float(self.d1[j]))
+        v = np.exp(self.reg.lam * tau) @ p[0]
+        return v[0].real + p[1] + p[3] * tau, v[1].real + p[2]
 
-    def hinge(self, i: int, tau: float) -> float:
-        a, _, d0, d1 = self._coefficients(i)
-        return float((np.exp(self.reg.lam * tau) @ a).real) + d0 + d1 * tau
+    def hinge(self, j: int, tau: float) -> float:
+        return self.pair(j, tau)[0]
 
-    def hinge_pair(self, i: int, tau: float) -> tuple[float, float]:
-        """(δ_i(τ), δ_i'(τ)) with one exponential."""
-        a, al, d0, d1 = self._coefficients(i)
-        e = np.exp(self.reg.lam * tau)
-        return float((e @ a).real) + d0 + d1 * tau, float((e @ al).real) + d1
+    def hinge_rate(self, j: int, tau: float) -> float:
+        return self.pair(j, tau)[1]
 
-    def hinge_rate(self, i: int, tau: float) -> float:
-        _, al, _, d1 = self._coefficients(i)
-        return float((np.exp(self.reg.lam * tau) @ al).real) + d1
-
-    def state(self, tau: np.ndarray) -> np.ndarray:
-        return (self.modal(tau) @ self.reg.vec.T).real
+    def samples(self, tau: np.ndarray) -> np.ndarray:
+        """[δ; δ'] of the active elements at the grid instants ``tau`` (uniform step), (m, 2·na)."""
+        e = np.exp(self.reg.lam * tau[0]) * self.reg.powers[:tau.size]
+        dd = (e @ self.table).real + self.d0
+        if self.d1 is not None:
+            dd += np.multiply.outer(tau, self.d1)
+        return e, dd
 
     def states_from(self, e: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """States (m, N) at ``tau`` given e = exp(outer(tau, λ)) already computed."""
         r = self.reg
         z = e * self.coef - r.g_over_lam
-        if r.zero.any():
+        if r.any_zero:
             z[:, r.zero] = self.z0[r.zero] + np.multiply.outer(tau, r.g[r.zero])
         return (z @ r.vec.T).real
-
-    def hinge_table(self, elements: list[int]):
-        """(A (N, 2·ne), d0 (2·ne,), d1 (2·ne,)) with [δ..., δ'...] = Re(e^{λτ} A) + d0 + d1 τ."""
-        r = self.reg
-        h = r.h[elements]                                  # (ne, N)
-        a = self.coef * h
-        d0 = -(r.g_over_lam * h).sum(axis=1).real
-        d1 = np.zeros(len(elements))
-        if r.zero.any():
-            d0 = d0 + (self.z0 * h)[:, r.zero].sum(axis=1).real
-            d1 = (r.g * h)[:, r.zero].sum(axis=1).real
-        return (np.concatenate([a, a * r.lam]).T, np.concatenate([d0, d1]),
-                np.concatenate([d1, np.zeros(len(elements))]))
 
     def state_at(self, tau: float) -> np.ndarray:
         """The state (N,) at one instant."""
         r = self.reg
         z = np.exp(r.lam * tau) * self.coef - r.g_over_lam
-        if r.zero.any():
+        if r.any_zero:
             z[r.zero] = self.z0[r.zero] + tau * r.g[r.zero]
         return (r.vec @ z).real
 
@@ -156,16 +162,12 @@ def _root(fdf, ta: float, tb: float, fa: float, fb: float, t0: float | None = No
         tn = t - ft / d if d != 0 else 0.5 * (ta + tb)
         if not (ta < tn < tb):
             tn = 0.5 * (ta + tb)
-        if abs(tn - t) <= 4e-16 * max(abs(t), 1e-300) or tb - ta <= 4e-16 * max(abs(tb), 1e-300):
+        # Newton converges quadratically: a step below 1e-6 of the bracket (≤ 1 ns for a 1 ms
+        # sample step) leaves an error below ~1e-16 s, so the step just taken is the answer.
+        if abs(tn - t) <= max(4e-16 * abs(t), 1e-6 * (tb - ta)) or tb - ta <= 4e-16 * max(abs(tb), 1e-300):
             return tn
         t = tn
     return t
-
-
-def _segment(reg: _Region, x: np.ndarray) -> _Segment:
-    z0 = reg.vinv @ x
-    coef = np.where(reg.zero, 0.0, z0 + reg.g_over_lam)
-    return _Segment(reg=reg, coef=coef, z0=z0)
 
 
 def _allowed_side(r: int, edge: float, band) -> float:
@@ -180,18 +182,19 @@ def _hermite_guess(ta, tb, fa, da, fb, db) -> float:
     h = tb - ta
     t = -fa / (fb - fa)                         # linear guess on [0, 1]
     for _ in range(6):
-        t2, t3 = t * t, t * t * t
-        p = (2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * h * da + (-2 * t3 + 3 * t2) * fb + (t3 - t2) * h * db
-        dp = (6 * t2 - 6 * t) * fa + (3 * t2 - 4 * t + 1) * h * da + (-6 * t2 + 6 * t) * fb + (3 * t2 - 2 * t) * h * db
+        t2 = t * t
+        t3 = t2 * t
+        p = (2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * h * da + (3 * t2 - 2 * t3) * fb + (t3 - t2) * h * db
+        dp = (6 * t2 - 6 * t) * fa + (3 * t2 - 4 * t + 1) * h * da + (6 * t - 6 * t2) * fb + (3 * t2 - 2 * t) * h * db
         if dp == 0:
             break
         t = min(max(t - p / dp, 0.0), 1.0)
     return ta + t * h
 
 
-def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, tb: float,
+def _first_crossing(seg: _Segment, j: int, edge: float, side: float, ta: float, tb: float,
                     ends: tuple | None = None) -> float:
-    """First τ in [ta, tb] where δ_i leaves the allowed side of ``edge``.
+    """First τ in [ta, tb] where active element ``j``'s δ leaves the allowed side of ``edge``.
 
     δ(tb) is on the far side.  If δ(ta) sits on the edge (a segment that has
     just switched there) the bracket starts at the extremum of δ between ta
@@ -200,7 +203,7 @@ def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, 
     root is then started from the cubic Hermite interpolant.
     """
     if ends is None:
-        (fa, da), (fb, db) = seg.hinge_pair(i, ta), seg.hinge_pair(i, tb)
+        (fa, da), (fb, db) = seg.pair(j, ta), seg.pair(j, tb)
     else:
         fa, da, fb, db = ends
     fa, fb = fa - edge, fb - edge
@@ -208,8 +211,8 @@ def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, 
     if side * fa <= tol:
         if side * da <= 0 or da * db >= 0:
             return ta                                  # leaves at once (a touch)
-        te = brentq(lambda s: seg.hinge_rate(i, s), ta, tb, xtol=1e-15)
-        fe = seg.hinge(i, te) - edge
+        te = brentq(lambda s: seg.hinge_rate(j, s), ta, tb, xtol=1e-15)
+        fe = seg.hinge(j, te) - edge
         if side * fe <= tol:
             return ta
         ta, fa, da = te, fe, 0.0
@@ -217,7 +220,7 @@ def _first_crossing(seg: _Segment, i: int, edge: float, side: float, ta: float, 
         return tb if abs(fb) < abs(fa) else ta
 
     def fdf(s):
-        d, v = seg.hinge_pair(i, s)
+        d, v = seg.pair(j, s)
         return d - edge, v
     return _root(fdf, ta, tb, fa, fb, _hermite_guess(ta, tb, fa, da, fb, db))
 
@@ -255,27 +258,30 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
     hinge_rows = ss.hinge_rows()
     rate_rows = np.array([ss.state_row(e.hinge_row, 1) for e in els]).reshape(ne, ss.n_states)
     bands = np.array([freeplay_band(e.freeplay_rad, e.gap_center_rad) for e in els]).reshape(ne, 2)
-    cache: dict[tuple, _Region] = {}
-
+    # an element without freeplay is linear: its region is fixed (+1, edge 0) and never switches
+    linear = bands[:, 1] <= bands[:, 0]
+    active = [i for i in range(ne) if not linear[i]]
+    na = len(active)
+    rows2 = np.concatenate([hinge_rows[active], rate_rows[active]])     # [δ; δ'] of the active elements
+    lo_a = [float(bands[i, 0]) for i in active]
+    hi_a = [float(bands[i, 1]) for i in active]
+    bound_a = hinge_bound[active]
+    hb_min = float(bound_a.min()) if na else np.inf
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    cache: dict[tuple, _Region] = {}
 
     def region_of(key):
         if key not in cache:
             a, f = region_system(ss, key, formulation)
-            reg = _decompose(a, f, hinge_rows, rate_rows)
-            reg.powers = np.exp(np.multiply.outer(np.arange(CHUNK) * dt, reg.lam))
-            cache[key] = reg
+            cache[key] = _decompose(a, f, hinge_rows, active, dt)
         return cache[key]
 
     nt = t.size
     x_out = np.empty((ss.n_states, nt))
     x_out[:, 0] = x0
     d0 = hinge_rows @ x0
-    # an element without freeplay is linear: its region is fixed (+1, edge 0) and never switches
-    linear = bands[:, 1] <= bands[:, 0]
     region = tuple(1 if lin else int(1 if d > hi else (-1 if d < lo else 0))
                    for lin, d, (lo, hi) in zip(linear, d0, bands))
-    active = [i for i in range(ne) if not linear[i]]
     run = ExactRun(t=t, x=x_out)
     if np.any(np.abs(d0) > hinge_bound) or np.max(np.abs(x0)) > state_bound:
         run.diverged_at = float(t[0])
@@ -283,11 +289,8 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         return run
 
     t_s = float(t[0])
-    seg = _segment(region_of(region), np.asarray(x0, dtype=float))
-    hv_seg = seg.hinge_table(active)
-    prev = np.concatenate([hinge_rows[active] @ x0, rate_rows[active] @ x0])   # δ, δ' at the last sample
-    na = len(active)
-    hb_min = float(hinge_bound[active].min()) if na else np.inf
+    seg = _Segment(region_of(region), np.asarray(x0, dtype=float))
+    prev = (rows2 @ x0).tolist()          # [δ...; δ'...] at the last sample (or segment start)
     k = 1
     zero_len = 0
     chunk = 16
@@ -298,94 +301,87 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         tau = t[k:k_end] - t_s
         m = tau.size
         tau_prev = max(float(t[k - 1]) - t_s, 0.0)
-        # e^{λτ} on the uniform grid: e^{λτ_0} · e^{λ j dt} (a table per region)
-        e = np.exp(seg.reg.lam * tau[0]) * seg.reg.powers[:m]       # (m, N), reused for the states
-        dd = (e @ hv_seg[0]).real + hv_seg[1]                          # (m, 2·na): δ..., δ'...
-        if hv_seg[2].any():
-            dd += np.multiply.outer(tau, hv_seg[2])
-        # intervals j = 0..m-1 run from tau_full[j] to tau_full[j+1] = tau[j]
-        tau_full = np.empty(m + 1)
-        tau_full[0] = tau_prev
-        tau_full[1:] = tau
-        cands = []                                # (interval, element, edge, tau_a, tau_b)
-        for ia, i in enumerate(active):
-            lo, hi = bands[i]
-            r = region[i]
-            dl = dd[:, ia]
-            if r == 0:
-                viol = (dl > hi) | (dl < lo)
-            elif r > 0:
-                viol = dl < hi
-            else:
-                viol = dl > lo
+        e, dd = seg.samples(tau)                           # e^{λτ} (m, N) and [δ; δ'] (m, 2·na)
+        first = m
+        cands = []                                         # (interval, j, edge, tau_a, tau_b, ends)
+        for j in range(na):
+            lo, hi = lo_a[j], hi_a[j]
+            r = region[active[j]]
+            dl = dd[:, j]
+            viol = ((dl > hi) | (dl < lo)) if r == 0 else ((dl < hi) if r > 0 else (dl > lo))
             j_v = int(viol.argmax()) if viol.any() else m
             if j_v < m:
                 edge = (hi if dl[j_v] > hi else lo) if r == 0 else (hi if r > 0 else lo)
                 if j_v > 0:
-                    ends = (dl[j_v - 1], dd[j_v - 1, na + ia], dl[j_v], dd[j_v, na + ia])
+                    ends = (float(dl[j_v - 1]), float(dd[j_v - 1, na + j]), float(dl[j_v]), float(dd[j_v, na + j]))
+                    ta = float(tau[j_v - 1])
                 else:
-                    ends = (prev[ia], prev[na + ia], dl[0], dd[0, na + ia])
-                cands.append((j_v, i, edge, tau_full[j_v], tau_full[j_v + 1], ends))
+                    ends = (prev[j], prev[na + j], float(dl[0]), float(dd[0, na + j]))
+                    ta = tau_prev
+                cands.append((j_v, j, edge, ta, float(tau[j_v]), ends))
             # grazes: an extremum of δ between two samples that reaches beyond an edge
-            dv_full = np.empty(m + 1)
-            dv_full[0] = prev[na + ia]
-            dv_full[1:] = dd[:, na + ia]
-            ext = np.flatnonzero(dv_full[:-1] * dv_full[1:] < 0)
-            if ext.size == 0:
+            dv = dd[:j_v, na + j]
+            if j_v == 0:
                 continue
-            dl_full = np.empty(m + 1)
-            dl_full[0] = prev[ia]
-            dl_full[1:] = dl
-            for j in ext:
-                if j >= j_v:
+            sgn = dv[:-1] * dv[1:] < 0
+            ext = np.flatnonzero(sgn) + 1                  # interval index (sample before is ext-1)
+            if prev[na + j] * float(dv[0]) < 0:
+                ext = np.concatenate(([0], ext))
+            for jj in ext:
+                jj = int(jj)
+                if jj >= j_v:
                     break
-                is_max = dv_full[j] > 0
+                va = prev[na + j] if jj == 0 else float(dv[jj - 1])
+                vb = float(dv[jj])
+                is_max = va > 0
                 if is_max and r <= 0:
-                    edge = hi if r == 0 else lo       # a maximum can leave upwards
+                    edge = hi if r == 0 else lo           # a maximum can leave upwards
                 elif not is_max and r >= 0:
-                    edge = lo if r == 0 else hi       # a minimum can leave downwards
+                    edge = lo if r == 0 else hi           # a minimum can leave downwards
                 else:
                     continue
-                margin = (tau_full[j + 1] - tau_full[j]) * max(abs(dv_full[j]), abs(dv_full[j + 1]))
-                if min(abs(edge - dl_full[j]), abs(edge - dl_full[j + 1])) > margin:
+                ta = tau_prev if jj == 0 else float(tau[jj - 1])
+                tb = float(tau[jj])
+                da_ = prev[j] if jj == 0 else float(dl[jj - 1])
+                if min(abs(edge - da_), abs(edge - float(dl[jj]))) > (tb - ta) * max(abs(va), abs(vb)):
                     continue
-                te = brentq(lambda s: seg.hinge_rate(i, s), tau_full[j], tau_full[j + 1], xtol=1e-15)
-                de = seg.hinge(i, te)
+                te = brentq(lambda s: seg.hinge_rate(j, s), ta, tb, xtol=1e-15)
+                de = seg.hinge(j, te)
                 if (is_max and de > edge) or (not is_max and de < edge):
-                    cands.append((int(j), i, edge, tau_full[j], te, None))
+                    cands.append((jj, j, edge, ta, te, None))
                     break
-        first = min((c[0] for c in cands), default=m)
+        if cands:
+            first = min(c[0] for c in cands)
         # store samples before the crossing interval (or the whole chunk)
         if first > 0:
             xs = seg.states_from(e[:first], tau[:first])
             if np.abs(dd[:first, :na]).max(initial=0.0) > hb_min or np.abs(xs).max() > state_bound:
-                bad = (np.abs(dd[:first, :na]) > hinge_bound[active]).any(axis=1) | (np.abs(xs).max(axis=1) > state_bound)
-            else:
-                bad = None
-            if bad is not None and bad.any():
+                bad = (np.abs(dd[:first, :na]) > bound_a).any(axis=1) | (np.abs(xs).max(axis=1) > state_bound)
                 jb = int(np.argmax(bad))
-                x_out[:, k:k + jb + 1] = xs[:jb + 1].T
-                run.diverged_at = float(t[k + jb])
-                run.t, run.x = t[:k + jb + 1], x_out[:, :k + jb + 1]
-                return run
+                if bad[jb]:
+                    x_out[:, k:k + jb + 1] = xs[:jb + 1].T
+                    run.diverged_at = float(t[k + jb])
+                    run.t, run.x = t[:k + jb + 1], x_out[:, :k + jb + 1]
+                    return run
             x_out[:, k:k + first] = xs.T
-            prev = dd[first - 1]
+            prev = dd[first - 1].tolist()
         if not cands:
             k = k_end
             chunk = min(2 * chunk, CHUNK)
             continue
         best = None
-        for j, i, edge, ta, tb, ends in cands:
-            if j != first:
+        for jj, j, edge, ta, tb, ends in cands:
+            if jj != first:
                 continue
-            ts = _first_crossing(seg, i, edge, _allowed_side(region[i], edge, bands[i]), ta, tb, ends)
+            i = active[j]
+            ts = _first_crossing(seg, j, edge, _allowed_side(region[i], edge, bands[i]), ta, tb, ends)
             if best is None or ts < best[0]:
                 best = (ts, i, edge)
         ts, i, edge = best
         zero_len = zero_len + 1 if ts <= 1e-12 else 0
         if zero_len > MAX_ZERO_LENGTH:
             # tangent chattering at the edge: take a tiny forced step in the current region
-            ts = max(ts, 1e-9 * (t[1] - t[0]))
+            ts = max(ts, 1e-9 * dt)
             run.forced_steps += 1
             zero_len = 0
         x_s = seg.state_at(ts)
@@ -396,15 +392,11 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
             run.t, run.x = t[:k + first], x_out[:, :k + first]
             return run
         r = list(region)
-        if r[i] == 0:
-            r[i] = 1 if edge == bands[i][1] else -1
-        else:
-            r[i] = 0
+        r[i] = (1 if edge == bands[i][1] else -1) if r[i] == 0 else 0
         seen[region] = k + first - k_seg
         region = tuple(r)
-        seg = _segment(region_of(region), x_s)
-        hv_seg = seg.hinge_table(active)
-        prev = np.concatenate([hinge_rows[active] @ x_s, rate_rows[active] @ x_s])
+        seg = _Segment(region_of(region), x_s)
+        prev = (rows2 @ x_s).tolist()
         k = k + first
         # guess this segment's length from the last one in the same region
         chunk = max(8, min(CHUNK, int(1.25 * seen.get(region, 12)) + 4))
