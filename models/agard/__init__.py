@@ -1,0 +1,139 @@
+"""AGARD 445.6 weakened model 3: clamped wing and the thesis's all-movable variant.
+
+Structure only (the doublet-lattice GAFs come from :mod:`models.aero`):
+
+* :func:`build_structure` — modal model of the clamped wing or of the
+  all-movable wing with a root pitch bush (1e3 N·m/rad, thesis 3.2.2), its
+  modes computed with a fictitious pitch inertia (1.4e5 kg·m², as the thesis)
+  so that one modal basis serves every pitch stiffness (methodology §6).
+* :func:`fictitious_mass_check` — frequencies and MAC of the fictitious-mass
+  basis against direct Ritz solutions, nominal and free root (thesis Table 3.3).
+
+The pivot of the all-movable root is the root mid-chord (x = c_r/2): the
+thesis's grounded CBUSH sits on a single root node, and the root mid-chord
+is where a single node carries a pitch spring in the usual AGARD plate
+models; ``docs/agard.md`` shows how the modes move with the pivot.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import eigh
+
+from solver.model import NonlinearElement, OutputRow
+
+from .plate import AgardGeometry, AgardMaterial, RitzPlate, build_ritz_plate
+
+__all__ = ["AgardStructure", "build_structure", "fictitious_mass_check", "mac", "PITCH_STIFFNESS",
+           "FICTITIOUS_INERTIA", "REFERENCE_CLAMPED_HZ", "THESIS_NOMINAL_HZ", "THESIS_FREE_HZ"]
+
+PITCH_STIFFNESS = 1e3          #: N·m/rad, the thesis's grounded pitch CBUSH
+FICTITIOUS_INERTIA = 1.4e5     #: kg·m², the thesis's fictitious pitch inertia
+REFERENCE_CLAMPED_HZ = (9.566, 38.165, 48.348, 91.545)   # Yates FE modes (facts §2)
+THESIS_NOMINAL_HZ = (6.63, 34.91, 38.90, 84.76)          # thesis Table 3.3
+THESIS_FREE_HZ = (0.0, 28.68, 38.89, 77.99)
+
+
+def mac(a: np.ndarray, b: np.ndarray, m: np.ndarray | None = None) -> float:
+    """Modal assurance criterion of two shapes (mass-weighted if ``m`` is given)."""
+    if m is None:
+        return float(abs(a @ b) ** 2 / ((a @ a) * (b @ b)))
+    return float(abs(a @ m @ b) ** 2 / ((a @ m @ a) * (b @ m @ b)))
+
+
+@dataclass
+class AgardStructure:
+    """Modal structure of the AGARD wing.
+
+    ``phi`` (nb, n) modes in Ritz coordinates; ``gm``, ``gk_free`` generalized
+    (without the pitch bush), ``elements`` (the root pitch bush, all-movable
+    only), ``plate`` the Ritz model (evaluates shapes and slopes anywhere).
+    """
+
+    variant: str
+    plate: RitzPlate
+    phi: np.ndarray
+    gm: np.ndarray
+    gk_free: np.ndarray
+    elements: list
+    outputs: list
+    mode_names: list
+    meta: dict = field(default_factory=dict)
+
+    def shapes(self, x, y):
+        """Modal displacement w [m per modal unit] and slopes ∂w/∂x, ∂w/∂y at points (np, n)."""
+        b = self.plate.basis(x, y, derivs=True)
+        return b["w"] @ self.phi, b["wx"] @ self.phi, b["wy"] @ self.phi
+
+
+def build_structure(variant: str = "all-movable", n_modes: int = 10, freeplay_deg: float = 0.5,
+                    pivot_x_m: float | None = None, ny: int = 10, nx: int = 9,
+                    geometry: AgardGeometry | None = None, material: AgardMaterial | None = None) -> AgardStructure:
+    """Modal structure of the clamped (``"clamped"``) or all-movable (``"all-movable"``) wing.
+
+    All-movable: the modes are those of (M + M_f, K_nominal) with the
+    fictitious pitch inertia M_f, then GM = Φᵀ M Φ and GK_free = Φᵀ K_plate Φ;
+    the pitch bush contributes K_p φ_θᵀ φ_θ (a concentrated element).
+    """
+    if variant not in ("clamped", "all-movable"):
+        raise ValueError(f"variant must be 'clamped' or 'all-movable', got {variant!r}")
+    if not (1 <= n_modes <= 40):
+        raise ValueError(f"n_modes must be in 1..40, got {n_modes}")
+    if not (np.isfinite(freeplay_deg) and freeplay_deg >= 0):
+        raise ValueError(f"freeplay_deg must be finite and >= 0 deg, got {freeplay_deg}")
+    am = variant == "all-movable"
+    plate = build_ritz_plate(ny, nx, all_movable=am, pivot_x_m=pivot_x_m, geometry=geometry, material=material)
+    m, k = plate.mass, plate.stiffness
+    if am:
+        ip = plate.pitch_index
+        mf = m.copy()
+        mf[ip, ip] += FICTITIOUS_INERTIA
+        kn = k.copy()
+        kn[ip, ip] += PITCH_STIFFNESS
+        _, phi = eigh(kn, mf, subset_by_index=[0, n_modes - 1])
+    else:
+        _, phi = eigh(k, m, subset_by_index=[0, n_modes - 1])
+    gm = phi.T @ m @ phi
+    gk = phi.T @ k @ phi
+    gm, gk = 0.5 * (gm + gm.T), 0.5 * (gk + gk.T)
+    elements, outputs = [], []
+    tip_le = (plate.geometry.x_le(plate.geometry.semispan_m), plate.geometry.semispan_m)
+    wtip = plate.basis([tip_le[0]], [tip_le[1]])["w"][0] @ phi
+    outputs.append(OutputRow("tip_le_displacement", wtip, 0, "m", "tip leading-edge displacement (up +)"))
+    outputs.append(OutputRow("tip_le_acceleration", wtip, 2, "m/s^2", "tip leading-edge acceleration (up +)"))
+    if am:
+        row = phi[plate.pitch_index].copy()
+        elements.append(NonlinearElement("root", "bush", PITCH_STIFFNESS, np.deg2rad(freeplay_deg),
+                                         PITCH_STIFFNESS * np.outer(row, row), row))
+        outputs.insert(0, OutputRow("root_pitch", row, 0, "rad", "root pitch θ (nose up +)"))
+    return AgardStructure(
+        variant=variant, plate=plate, phi=phi, gm=gm, gk_free=gk, elements=elements, outputs=outputs,
+        mode_names=[f"mode {i + 1}" for i in range(n_modes)],
+        meta={"kind": "agard", "variant": variant, "pivot_x_m": plate.pivot_x_m, "ritz": [ny, nx],
+              "mass_kg": plate.total_mass_kg(), "ref_chord_m": plate.geometry.root_chord_m,
+              "source": "Yates, AGARD-R-765 (1987); thesis 3.2.2"},
+    )
+
+
+def fictitious_mass_check(structure: AgardStructure, n_check: int = 4) -> dict:
+    """Fictitious-mass basis vs direct Ritz solutions, nominal and free root (thesis Table 3.3)."""
+    if structure.variant != "all-movable":
+        raise ValueError("the fictitious-mass check applies to the all-movable variant")
+    p = structure.plate
+    ip = p.pitch_index
+    out = {}
+    for label, kp in (("nominal", PITCH_STIFFNESS), ("free", 0.0)):
+        k = p.stiffness.copy()
+        k[ip, ip] += kp
+        w_d, v_d = eigh(k, p.mass, subset_by_index=[0, n_check - 1])
+        gk = structure.gk_free + kp * np.outer(structure.phi[ip], structure.phi[ip])
+        w_f, x_f = eigh(gk, structure.gm, subset_by_index=[0, n_check - 1])
+        v_f = structure.phi @ x_f
+        f_d = np.sqrt(np.clip(w_d, 0, None)) / (2 * np.pi)
+        f_f = np.sqrt(np.clip(w_f, 0, None)) / (2 * np.pi)
+        macs = [mac(v_d[:, i], v_f[:, i], p.mass) for i in range(n_check)]
+        err = [abs(a - b) / b * 100 if b > 1e-6 else abs(a - b) for a, b in zip(f_f, f_d)]
+        out[label] = {"direct_hz": f_d.tolist(), "fictitious_mass_hz": f_f.tolist(), "error_percent": err,
+                      "mac": macs}
+    return out

@@ -1,0 +1,67 @@
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+from models.agard import (REFERENCE_CLAMPED_HZ, build_structure, fictitious_mass_check)
+from models.agard.plate import AgardGeometry, AgardMaterial, build_ritz_plate, thickness_ratio
+
+
+def _freqs(p, n=4):
+    return np.sqrt(np.clip(eigh(p.stiffness, p.mass, eigvals_only=True)[:n], 0, None)) / (2 * np.pi)
+
+
+def test_narrow_flat_plate_matches_beam_theory():
+    # unswept, untapered, uniform, isotropic, ν = 0: a cantilever strip L = 1 m, b = 0.1 m, t = 5 mm
+    L, b, t, e, rho = 1.0, 0.1, 0.005, 70e9, 2700.0
+    g = AgardGeometry(root_chord_m=b, tip_chord_m=b, semispan_m=L, quarter_chord_sweep_deg=0.0,
+                      thickness=t / b, section="uniform")
+    mat = AgardMaterial(e1=e, e2=e, g12=e / 2, nu12=0.0, density=rho)
+    p = build_ritz_plate(10, 4, geometry=g, material=mat)
+    f = _freqs(p, 6)
+    m = rho * b * t
+    f_bend = 1.87510407**2 / (2 * np.pi) * np.sqrt(e * b * t**3 / 12 / (m * L**4))
+    f_bend2 = 4.69409113**2 / (2 * np.pi) * np.sqrt(e * b * t**3 / 12 / (m * L**4))
+    assert f[0] == pytest.approx(f_bend, rel=5e-3)
+    assert f[1] == pytest.approx(f_bend2, rel=1e-2)
+    # first torsion of the strip: GJ = G b t³/3, polar inertia ρ t b³/12, f = (1/4L) √(GJ/I)
+    f_tors = 1 / (4 * L) * np.sqrt((e / 2) * b * t**3 / 3 / (rho * t * b**3 / 12))
+    assert np.min(np.abs(f - f_tors)) / f_tors < 0.05
+
+
+def test_ritz_converges():
+    f8 = _freqs(build_ritz_plate(8, 8))
+    f12 = _freqs(build_ritz_plate(12, 10))
+    np.testing.assert_allclose(f8, f12, rtol=2e-4)
+
+
+def test_clamped_modes_against_yates():
+    f = _freqs(build_ritz_plate())
+    err = (f - REFERENCE_CLAMPED_HZ) / REFERENCE_CLAMPED_HZ
+    # bending, torsion, second bending within 5 %; second torsion 5.2 % high (docs/agard.md)
+    assert np.all(np.abs(err[:3]) < 0.05) and abs(err[3]) < 0.06
+    assert np.all(np.diff(f) > 0)
+
+
+def test_section_thickness():
+    assert thickness_ratio(0.4) == pytest.approx(0.04 * 4.995 / 5.0, rel=1e-6)
+    assert thickness_ratio(0.0) == 0.0
+
+
+def test_fictitious_mass_basis_reproduces_nominal_and_free_root():
+    s = build_structure("all-movable", n_modes=10)
+    chk = fictitious_mass_check(s)
+    for case in ("nominal", "free"):
+        assert max(chk[case]["error_percent"][1:]) < 0.5
+        assert min(chk[case]["mac"]) > 0.999
+    assert chk["free"]["fictitious_mass_hz"][0] < 1e-3
+    el = s.elements[0]
+    assert el.is_concentrated and el.name == "root"
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="variant"):
+        build_structure("hinged")
+    with pytest.raises(ValueError, match="thickness"):
+        AgardGeometry(thickness=-0.01)
+    with pytest.raises(ValueError, match="semispan_m"):
+        AgardGeometry(semispan_m=0.0)
