@@ -12,6 +12,8 @@ __all__ = ["MODELS", "DEFAULT_MODEL", "build", "build_cached"]
 MODELS = {
     "airfoil": "3-DOF typical section with flap freeplay (Conner et al. 1997), thesis matrices",
     "airfoil-conner": "3-DOF typical section, Conner et al. Table A.1 parameters and modal damping",
+    "agard": "AGARD 445.6 wing as an all-movable surface, root pitch bush with freeplay (thesis 3.2.2)",
+    "agard-clamped": "AGARD 445.6 weakened model 3, clamped root (flutter validation)",
 }
 DEFAULT_MODEL = "airfoil"
 
@@ -24,6 +26,12 @@ def build(name: str = DEFAULT_MODEL, **params):
     if name == "airfoil-conner":
         from .airfoil import build_airfoil
         return build_airfoil("conner", **params)
+    if name == "agard":
+        from .agard import build_agard
+        return build_agard("all-movable", **params)
+    if name == "agard-clamped":
+        from .agard import build_agard
+        return build_agard("clamped", **params)
     raise ValueError(f"model must be one of {sorted(MODELS)}, got {name!r}")
 
 

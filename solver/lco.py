@@ -14,7 +14,10 @@ Definitions (documented here because every number the app shows uses them):
   window.
 * **Frequency** — the peak of the Hann-windowed, zero-padded spectrum of δ
   over the window (parabolic interpolation between bins) [Hz].
-* **Status** — ``"diverges"`` if the integrator hit the divergence bound;
+* **Status** — ``"diverges"`` if the integrator hit the divergence bound, or
+  if the run has not converged and its peak |δ| grows from each quarter of
+  the window to the next, by more than 25 % overall (a slow flutter that has
+  not reached the bound within the simulated time; ``diverged_at_s`` None);
   ``"decays"`` if in the window the hinge no longer leaves the free band (or,
   without freeplay, the motion has fallen below 1 % of its peak);
   otherwise an LCO, ``"lco-periodic"`` if the sequence of local maxima of δ
@@ -164,6 +167,11 @@ def analyse_lco(t, hinge, freeplay_rad: float, gap_center_rad: float = 0.0, acce
         decays = np.abs(yw[-q:]).max() < 0.01 * peak_all or np.abs(yw[-q:]).max() < 0.5 * np.abs(yw[:q]).max()
     if decays:
         return LcoMetrics("decays", converged, float(start), float(t[-1]), amp, rms, freq, None, acc_rms, None,
+                          int(peaks.size))
+    # still growing at the end without having reached the divergence bound: a slow flutter, not an LCO
+    quarters = np.array([np.abs(part).max() for part in np.array_split(yw, 4)])
+    if not converged and np.all(np.diff(quarters) > 0) and quarters[-1] > 1.25 * quarters[0]:
+        return LcoMetrics("diverges", False, float(start), float(t[-1]), amp, rms, freq, None, acc_rms, None,
                           int(peaks.size))
     period = None
     _, peaks = local_maxima(yw[yw.size // 2:])

@@ -48,3 +48,10 @@ def test_diverged():
 
 def test_dominant_frequency_of_constant_is_zero():
     assert dominant_frequency(np.arange(100) * 0.01, np.ones(100)) == 0.0
+
+
+def test_slow_growth_without_bound_is_divergence():
+    t = np.arange(0, 5, 1e-3)
+    y = 0.05 * np.exp(0.5 * t) * np.sin(2 * np.pi * 5 * t)
+    m = analyse_lco(t, y, 0.0)
+    assert m.status == "diverges" and m.diverged_at_s is None
