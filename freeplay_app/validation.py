@@ -263,6 +263,73 @@ def _df_vs_td():
         tolerance_kind="absolute", details={"points": pts, "low_frequency_branch": low_pts})]
 
 
+BAH_SOURCE = "MSC Nastran 2008 r1 SOL 145 PK, BAH wing (shared/data/nastran/bah_plane): F06 FLUTTER SUMMARY"
+BAH_ROWS = (["bah-pk-vs-nastran", "bah-pk-vs-nastran-sc2-flutter-speed", "bah-pk-vs-nastran-sc2-flutter-frequency",
+             "bah-pk-vs-nastran-sc1-divergence-p2", "bah-pk-vs-nastran-sc1-divergence-p3"]
+            + [f"bah-pk-vs-nastran-sc1-p{i}" for i in range(4, 11)] + [f"bah-pk-vs-nastran-sc2-p{i}" for i in range(3, 11)])
+
+
+@row(*BAH_ROWS)
+def _bah_pk_vs_nastran():
+    """Our p-k on Nastran's own QHH, GM, GK (models.nastran.compare) vs the F06, goal <= 1 %."""
+    from models.nastran.compare import compare_bah
+    res = compare_bah()
+    rows = []
+    for case in res["cases"]:
+        sc = case["subcase"]
+        for p in case["points"]:
+            if not p["acceptance"]:
+                continue
+            name = f"bah-pk-vs-nastran-sc{sc}-{'divergence-' if p['kind'] == 'real' else ''}p{p['point']}"
+            if name not in BAH_ROWS:
+                continue
+            rows.append(ValidationRow(
+                name, p["max_rel_error"], 0.0, f"max relative eigenvalue error over V (M {case['mach']:g}, {p['kind']} root)",
+                0.01, BAH_SOURCE, tolerance_kind="absolute",
+                details={k: p[k] for k in ("kind", "velocities", "nastran", "ours") if k in p}))
+        for cr in case["crossings"]:
+            det = dict(cr, mach=case["mach"], method="g interpolated linearly on the F06 velocity grid for both")
+            rows.append(ValidationRow(f"bah-pk-vs-nastran-sc{sc}-flutter-speed", cr["ours_speed_m_s"],
+                                      cr["nastran_speed_m_s"], "m/s", 0.01, BAH_SOURCE, details=det))
+            rows.append(ValidationRow(f"bah-pk-vs-nastran-sc{sc}-flutter-frequency", cr["ours_frequency_hz"],
+                                      cr["nastran_frequency_hz"], "Hz", 0.01, BAH_SOURCE, details=det))
+    worst = max(rows, key=lambda r: r.error)
+    skipped = [{"subcase": c["subcase"], "point": p["point"], "note": p.get("note")}
+               for c in res["cases"] for p in c["points"] if not p["acceptance"]]
+    rows.insert(0, ValidationRow("bah-pk-vs-nastran", worst.error, 0.0,
+                                 f"worst relative error of the BAH rows ({worst.name})", 0.01, BAH_SOURCE,
+                                 tolerance_kind="absolute",
+                                 details={"worst_row": worst.name, "n_rows": len(rows), "not_compared": skipped}))
+    return rows
+
+
+@row("dlm-vs-theodorsen")
+def _dlm_vs_theodorsen():
+    """PanelAero DLM chain on ZAERO's 100 m wing (root strip) vs Theodorsen's typical-section GAFs."""
+    from models.aero.strip_check import theodorsen_strip_check
+    k = [0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0]
+    res = theodorsen_strip_check(k)
+    return [ValidationRow(
+        "dlm-vs-theodorsen", float(res["error"].max()), 0.0,
+        "max over k <= 3 of max_ij abs(Q_DLM - Q_Th) / max_ij abs(Q_Th)", 0.03,
+        "Theodorsen, NACA Report 496 (b = 0.127 m, a = -0.5, c = 0.5); 100 m x 0.254 m wing, flap from 75 % chord, "
+        "Mach 0, 16 chordwise boxes, forces on the mid-span strip (ZAERO's model of the 3-DOF section)",
+        tolerance_kind="absolute",
+        details={"k": k, "error_vs_k": res["error"].round(5).tolist(),
+                 "column_error_h_alpha_beta": res["column_error"].round(5).tolist()})]
+
+
+@row("spline-rigid-body")
+def _spline_rigid_body():
+    from models.aero.spline_check import rigid_body_check
+    res = rigid_body_check()
+    return [ValidationRow(
+        "spline-rigid-body", res["max_error"], 0.0,
+        "max box displacement/slope error of heave, pitch, roll, yaw (relative to the motion's max)", 1e-8,
+        "exact rigid-body kinematics (a thin-plate spline with linear polynomial reproduces them)",
+        tolerance_kind="absolute", details=res)]
+
+
 def run_rows(only: str | None = None) -> list[ValidationRow]:
     """Compute all rows (or the one named ``only``)."""
     if only is not None and only not in ROWS:
@@ -364,3 +431,7 @@ def _main(argv=None):
 
 if __name__ == "__main__":
     _main()
+
+
+# rows of other models register themselves on import (kept in their own modules)
+from . import validation_agard  # noqa: E402,F401

@@ -119,15 +119,16 @@ def integrate_rk(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: str
         sol = solve_ivp(rhs_factory(region), (t_s, t_end), x_s, method=method, t_eval=t_eval,
                         events=evs or None, rtol=rtol, atol=atol, max_step=max_step)
         if sol.status < 0:
-            raise RuntimeError(f"time integration failed at t = {sol.t[-1] if sol.t.size else t_s}: {sol.message}")
-        m = sol.t.size
+            raise RuntimeError(f"time integration failed at t = {t_s}: {sol.message}")
+        sol_t = np.asarray(sol.t, float).ravel()           # scipy returns [] when no t_eval point was reached
+        m = sol_t.size
         if m:
-            xs = sol.y
+            xs = np.asarray(sol.y, float).reshape(ss.n_states, m)
             bad = (np.abs(rows @ xs) > hinge_bound[:, None]).any(axis=0) | (np.abs(xs).max(axis=0) > state_bound)
             if bad.any():
                 jb = int(np.argmax(bad))
                 run.x[:, k:k + jb + 1] = xs[:, :jb + 1]
-                run.diverged_at = float(sol.t[jb])
+                run.diverged_at = float(sol_t[jb])
                 run.t, run.x = t[:k + jb + 1], run.x[:, :k + jb + 1]
                 run.n_rhs = n_rhs[0]
                 return run

@@ -1,0 +1,88 @@
+"""Validation rows of the AGARD 445.6 wing (registered into :mod:`freeplay_app.validation`)."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import eigh
+
+import models
+from models.agard import (EXPERIMENT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS, THESIS_FREE_HZ, THESIS_NOMINAL_HZ,
+                          build_structure, fictitious_mass_check)
+from models.agard.plate import build_ritz_plate
+from solver.statespace import assemble_state_space
+from solver.study import flutter_analysis, prepare_rfa
+from solver.timedomain import Disturbance, simulate
+
+from .validation import ValidationRow, row
+
+__all__ = ["agard_flutter_point", "SLUG_FT3", "FT", "B_S", "OMEGA_ALPHA"]
+
+YATES = "Yates, AGARD 445.6 standard aeroelastic configuration, AGARD-R-765 (1987)"
+SLUG_FT3 = 515.3788          # kg/m³ per slug/ft³
+FT = 0.3048                  # m per ft
+B_S = 0.9165 * FT            # root semichord of the FSI [m]
+OMEGA_ALPHA = 239.3          # first torsion [rad/s] of the FSI definition
+
+
+def agard_flutter_point(mach: float) -> dict:
+    """Clamped-wing p-k flutter at the experiment's density for ``mach``, as FSI and ω_f/ω_α."""
+    rho_s, v_ft, mu, fsi, fr = EXPERIMENT[mach]
+    m = models.build("agard-clamped")
+    st = flutter_analysis(m, np.linspace(100.0, 450.0, 71), density_kg_m3=rho_s * SLUG_FT3, mach=mach)
+    f = st.flutter
+    return {"mach": mach, "density_kg_m3": rho_s * SLUG_FT3, "flutter_speed_m_s": f.speed_m_s,
+            "flutter_frequency_hz": f.frequency_hz, "fsi": f.speed_m_s / (B_S * OMEGA_ALPHA * np.sqrt(mu)),
+            "frequency_ratio": 2 * np.pi * f.frequency_hz / OMEGA_ALPHA, "experiment_fsi": fsi,
+            "experiment_frequency_ratio": fr, "experiment_speed_m_s": v_ft * FT,
+            "statespace_flutter_speed_m_s": st.summary()["statespace_flutter_speed_m_s"]}
+
+
+@row("agard-modes")
+def _agard_modes():
+    p = build_ritz_plate()
+    f = np.sqrt(eigh(p.stiffness, p.mass, eigvals_only=True)[:4]) / (2 * np.pi)
+    ref = np.array(REFERENCE_CLAMPED_HZ)
+    err = np.abs(f - ref) / ref
+    return [ValidationRow("agard-modes", float(err.max()), 0.0, "max relative error of the first four clamped modes",
+                          0.05, YATES + " (FE modes as used by ZAERO)", tolerance_kind="absolute",
+                          details={"ours_hz": f.round(3).tolist(), "reference_hz": ref.tolist(),
+                                   "errors_percent": (100 * (f - ref) / ref).round(2).tolist(),
+                                   "plate_mass_kg": p.total_mass_kg(),
+                                   "mass_implied_by_mu_kg": 1.867})]
+
+
+@row("agard-fsi-0.499", "agard-fsi-0.678", "agard-fsi-0.901", "agard-fsi-0.954")
+def _agard_fsi():
+    rows = []
+    for mach in (0.499, 0.678, 0.901, 0.954):
+        d = agard_flutter_point(mach)
+        note = "" if mach < 0.9 else " (transonic: a linear panel method is expected to miss the dip)"
+        rows.append(ValidationRow(f"agard-fsi-{mach:g}", d["fsi"], d["experiment_fsi"], "flutter speed index", 0.05,
+                                  YATES + ", experiment in air" + note, details=d))
+    return rows
+
+
+@row("agard-fm")
+def _agard_fm():
+    s = build_structure("all-movable", n_modes=10)
+    chk = fictitious_mass_check(s)
+    worst = max(max(chk[c]["error_percent"][1:]) for c in chk)
+    min_mac = min(min(chk[c]["mac"]) for c in chk)
+    return [ValidationRow("agard-fm", worst, 0.0, "max frequency error [%] of the fictitious-mass basis", 1.0,
+                          "thesis Table 3.3 (fictitious-mass vs direct solutions; criterion < 1 %, MAC ≈ 1)",
+                          tolerance_kind="absolute",
+                          details={"min_mac": min_mac, "check": chk, "thesis_nominal_hz": THESIS_NOMINAL_HZ,
+                                   "thesis_free_hz": THESIS_FREE_HZ, "pivot_x_m": s.plate.pivot_x_m})]
+
+
+@row("agard-method-identity")
+def _agard_identity():
+    m = models.build("agard")
+    c = THESIS_CONDITIONS[0]
+    ss = assemble_state_space(m, prepare_rfa(m, c["mach"]), c["density_kg_m3"], c["speed_m_s"])
+    d = Disturbance("hinge", np.deg2rad(4.0))
+    es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
+    om = simulate(ss, d, duration_s=1.0, formulation="offset-moment", integrator="exact")
+    err = float(np.abs(es.hinge[0] - om.hinge[0]).max() / np.abs(om.hinge[0]).max())
+    return [ValidationRow("agard-method-identity", err, 0.0, "max abs(Δθ) / max abs(θ) over 1 s", 1e-6,
+                          "methodology §5 (same freeplay law, two formulations)", tolerance_kind="absolute",
+                          details={"condition": c, "switches": [len(es.switch_times), len(om.switch_times)]})]
