@@ -1,4 +1,4 @@
-"""The ``freeplay`` command line: flutter, lco, df, sweep, validate.
+"""The ``freeplay`` command line: flutter, lco, df, sweep, model, validate.
 
 Human-readable output by default; ``--json`` prints one JSON document on
 stdout for scripts.  Inputs are in the units engineers use at the interface
@@ -56,6 +56,13 @@ def _disturbance(args):
     return Disturbance("pulse", math.radians(5.73 if amp is None else amp), duration_s=0.1)
 
 
+def _mach(model, args):
+    """--mach, else the model's default Mach, else None (the first tabulated)."""
+    if args.mach is not None:
+        return args.mach
+    return model.meta.get("default_mach")
+
+
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {k: _jsonable(v) for k, v in obj.items()}
@@ -83,7 +90,8 @@ def cmd_flutter(args):
     import models
     from solver.study import flutter_analysis
     m = models.build(args.model)
-    st = flutter_analysis(m, args.speeds, density_kg_m3=args.density, hinge_stiffness_factor=args.hinge_stiffness_factor)
+    st = flutter_analysis(m, args.speeds, density_kg_m3=args.density, mach=_mach(m, args),
+                          hinge_stiffness_factor=args.hinge_stiffness_factor)
     doc = st.summary()
     doc["model"] = m.name
 
@@ -109,7 +117,8 @@ def cmd_lco(args):
     import models
     from solver.study import run_lco
     m = models.build(args.model)
-    st = run_lco(m, args.speed, density_kg_m3=args.density, freeplay_rad=math.radians(args.freeplay_deg),
+    st = run_lco(m, args.speed, density_kg_m3=args.density, mach=_mach(m, args),
+                 freeplay_rad=math.radians(args.freeplay_deg),
                  disturbance=_disturbance(args), duration_s=args.duration, dt_s=args.dt,
                  formulation=args.method, integrator=args.integrator)
     doc = _lco_doc(st)
@@ -126,7 +135,7 @@ def cmd_lco(args):
         doc["csv"] = args.csv
     if st.metrics.status == "diverges":
         from solver.study import flutter_analysis
-        fl = flutter_analysis(m, density_kg_m3=args.density).flutter
+        fl = flutter_analysis(m, density_kg_m3=args.density, mach=_mach(m, args)).flutter
         doc["explanation"] = ("flutters at nominal stiffness" +
                               (f": flutter speed {fl.speed_m_s:.3f} m/s" if fl is not None else ""))
 
@@ -134,9 +143,11 @@ def cmd_lco(args):
         print(f"{d['model']} at {d['speed_m_s']:g} m/s, freeplay ±{d['freeplay_deg'][st.element]:.3f} deg: "
               f"{d['status']}" + (f" ({d['explanation']})" if "explanation" in d else ""))
         if d["status"].startswith("lco"):
+            acc = ("" if d["acceleration_rms_g"] is None else f"; acceleration RMS {d['acceleration_rms_g']:.4f} g")
+            allow = ("" if d["allowable_freeplay_deg"] is None
+                     else f"; allowable freeplay (0.12 g) ±{d['allowable_freeplay_deg']:.3f} deg")
             print(f"  hinge amplitude {d['hinge_amplitude_deg']:.3f} deg, RMS {d['hinge_rms_deg']:.3f} deg, "
-                  f"{d['frequency_hz']:.3f} Hz; acceleration RMS {d['acceleration_rms_g']:.4f} g; "
-                  f"allowable freeplay (0.12 g) ±{d['allowable_freeplay_deg']:.3f} deg")
+                  f"{d['frequency_hz']:.3f} Hz{acc}{allow}")
         print(f"  {d['integrator']} integrator, {d['n_switches']} switches, run time {d['run_time_s'] * 1e3:.1f} ms")
     _print(doc, args.json, human)
 
@@ -145,7 +156,7 @@ def cmd_df(args):
     import models
     from solver.study import describing_function_curve
     m = models.build(args.model)
-    curve = describing_function_curve(m, args.speeds, density_kg_m3=args.density,
+    curve = describing_function_curve(m, args.speeds, density_kg_m3=args.density, mach=_mach(m, args),
                                       freeplay_rad=math.radians(args.freeplay_deg))
     doc = curve.summary()
     doc["model"] = m.name
@@ -164,7 +175,8 @@ def cmd_sweep(args):
     m = models.build(args.model)
     rows = []
     for v in args.speeds:
-        st = run_lco(m, float(v), density_kg_m3=args.density, freeplay_rad=math.radians(args.freeplay_deg),
+        st = run_lco(m, float(v), density_kg_m3=args.density, mach=_mach(m, args),
+                     freeplay_rad=math.radians(args.freeplay_deg),
                      disturbance=_disturbance(args), duration_s=args.duration, dt_s=args.dt)
         d = st.summary()
         rows.append({k: d[k] for k in ("speed_m_s", "status", "period_multiplicity", "hinge_amplitude_deg",
@@ -187,6 +199,28 @@ def cmd_validate(args):
         sys.exit(1)
 
 
+def cmd_model(args):
+    from models.vla import build_structure
+    variant = args.model.split("-", 1)[1]
+    areas = {k: v * 1e-6 for k, v in (("aileron", args.aileron_area_mm2), ("elevator", args.elevator_area_mm2),
+                                       ("rudder", args.rudder_area_mm2)) if v is not None}
+    s = build_structure(variant, n_modes=args.n_modes, actuator_areas=areas or None, cache=not args.no_cache)
+    doc = {"model": args.model, **s.summary()}
+
+    def human(d):
+        print(f"{d['model']}: {d['n_modes']} fictitious-mass modes, mass {d['mass_kg']:.1f} kg; "
+              f"modes up to {d['cutoff_hz']:g} Hz:")
+        for i, m in enumerate(d["modes"]):
+            print(f"  {i + 1:3d} {m['frequency_hz']:8.2f} Hz  {m['description']}")
+        print("control-loop stiffness [N m/rad]: surface, actuator, main back-up, cs back-up, total")
+        for k, v in d["control_loop_stiffness_nm_per_rad"].items():
+            print(f"  {k:14s} {v['actuator']:10.4g} {v['backup_main']:10.4g} {v['backup_cs']:10.4g} {v['total']:10.4g}")
+        print("fictitious-mass check (elastic modes below the cut-off): max |frequency error| %, min MAC")
+        for k, v in d["fictitious_mass_check"].items():
+            print(f"  {k:14s} {v['max_frequency_error_pct']:.3f} %  {v['min_mac']:.4f}")
+    _print(doc, args.json, human)
+
+
 def build_parser() -> argparse.ArgumentParser:
     import models
     p = argparse.ArgumentParser(prog="freeplay", description="Control-surface freeplay LCO studies")
@@ -195,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
     def common(sp, speed=False, freeplay=False, speeds=None):
         sp.add_argument("--model", default=models.DEFAULT_MODEL, choices=sorted(models.MODELS))
         sp.add_argument("--density", type=_finite("--density"), default=None, help="air density [kg/m^3]")
+        sp.add_argument("--mach", type=_finite("--mach"), default=None,
+                        help="Mach number of the GAF table to use (default: the model's default or first)")
         if speed:
             sp.add_argument("--speed", type=_finite("--speed"), required=True, help="airspeed [m/s]")
         if freeplay:
@@ -234,6 +270,16 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp, freeplay=True, speeds=np.arange(3.0, 23.01, 0.5))
     run_opts(sp)
     sp.set_defaults(func=cmd_sweep)
+
+    sp = sub.add_parser("model", help="modal summary of a structural model (VLA stick model)")
+    sp.add_argument("--model", choices=["vla-actuator", "vla-bush"], default="vla-actuator")
+    sp.add_argument("--n-modes", type=int, default=40, help="fictitious-mass modes kept (default 40)")
+    for cs in ("aileron", "elevator", "rudder"):
+        sp.add_argument(f"--{cs}-area-mm2", type=_finite(f"--{cs}-area-mm2"), default=None,
+                        help=f"{cs} actuator rod area [mm^2] (default: models.vla.DEFAULT_ACTUATOR_AREAS_M2)")
+    sp.add_argument("--no-cache", action="store_true", help="rebuild, ignoring the on-disk cache")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.set_defaults(func=cmd_model)
 
     sp = sub.add_parser("validate", help="validation rows against published references")
     sp.add_argument("--only", help="one row name")

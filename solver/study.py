@@ -182,6 +182,8 @@ def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = N
     allow = allowable_freeplay(el.freeplay_rad, met.acceleration_rms_g, acceleration_limit_g) if met.is_lco else None
     if met.status == "decays" and el.freeplay_rad > 0:
         allow = float("inf")
+    if not model.meta.get("acceleration_criterion", True):
+        allow = None      # e.g. a wind-tunnel wing: no pilot seat, the 0.12 g criterion does not apply
     return LcoStudy(model=model, speed_m_s=float(speed_m_s), density_kg_m3=rho, mach=mach, element=el.name,
                     freeplay_rad={e.name: e.freeplay_rad for e in model.elements},
                     disturbance=disturbance or Disturbance(), result=res, metrics=met,
