@@ -181,14 +181,17 @@ def _hermite_guess(ta, tb, fa, da, fb, db) -> float:
     """Root in (ta, tb) of the cubic Hermite interpolant of f (fa·fb < 0)."""
     h = tb - ta
     t = -fa / (fb - fa)                         # linear guess on [0, 1]
-    for _ in range(6):
+    for _ in range(4):
         t2 = t * t
         t3 = t2 * t
         p = (2 * t3 - 3 * t2 + 1) * fa + (t3 - 2 * t2 + t) * h * da + (3 * t2 - 2 * t3) * fb + (t3 - t2) * h * db
         dp = (6 * t2 - 6 * t) * fa + (3 * t2 - 4 * t + 1) * h * da + (6 * t - 6 * t2) * fb + (3 * t2 - 2 * t) * h * db
         if dp == 0:
             break
-        t = min(max(t - p / dp, 0.0), 1.0)
+        step = p / dp
+        t = min(max(t - step, 0.0), 1.0)
+        if abs(step) < 1e-9:
+            break
     return ta + t * h
 
 
@@ -320,31 +323,30 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
                     ta = tau_prev
                 cands.append((j_v, j, edge, ta, float(tau[j_v]), ends))
             # grazes: an extremum of δ between two samples that reaches beyond an edge
-            dv = dd[:j_v, na + j]
             if j_v == 0:
                 continue
-            sgn = dv[:-1] * dv[1:] < 0
-            ext = np.flatnonzero(sgn) + 1                  # interval index (sample before is ext-1)
-            if prev[na + j] * float(dv[0]) < 0:
-                ext = np.concatenate(([0], ext))
-            for jj in ext:
+            v_full = np.empty(j_v + 1)
+            v_full[0] = prev[na + j]
+            v_full[1:] = dd[:j_v, na + j]
+            ext = v_full[:-1] * v_full[1:] < 0             # interval jj: sample jj-1 (or prev) to jj
+            if r > 0:
+                ext &= v_full[:-1] < 0                      # only a minimum can leave the upper region
+            elif r < 0:
+                ext &= v_full[:-1] > 0                      # only a maximum can leave the lower region
+            if not ext.any():
+                continue
+            d_full = np.empty(j_v + 1)
+            d_full[0] = prev[j]
+            d_full[1:] = dl[:j_v]
+            edge_v = np.where(v_full[:-1] > 0, hi if r == 0 else lo, lo if r == 0 else hi)
+            margin = dt * np.maximum(np.abs(v_full[:-1]), np.abs(v_full[1:]))
+            near = np.minimum(np.abs(edge_v - d_full[:-1]), np.abs(edge_v - d_full[1:])) <= margin
+            for jj in np.flatnonzero(ext & near):
                 jj = int(jj)
-                if jj >= j_v:
-                    break
-                va = prev[na + j] if jj == 0 else float(dv[jj - 1])
-                vb = float(dv[jj])
-                is_max = va > 0
-                if is_max and r <= 0:
-                    edge = hi if r == 0 else lo           # a maximum can leave upwards
-                elif not is_max and r >= 0:
-                    edge = lo if r == 0 else hi           # a minimum can leave downwards
-                else:
-                    continue
+                is_max = v_full[jj] > 0
+                edge = float(edge_v[jj])
                 ta = tau_prev if jj == 0 else float(tau[jj - 1])
                 tb = float(tau[jj])
-                da_ = prev[j] if jj == 0 else float(dl[jj - 1])
-                if min(abs(edge - da_), abs(edge - float(dl[jj]))) > (tb - ta) * max(abs(va), abs(vb)):
-                    continue
                 te = brentq(lambda s: seg.hinge_rate(j, s), ta, tb, xtol=1e-15)
                 de = seg.hinge(j, te)
                 if (is_max and de > edge) or (not is_max and de < edge):
