@@ -330,6 +330,56 @@ def _spline_rigid_body():
         tolerance_kind="absolute", details=res)]
 
 
+THESIS_FM = ("Thesis (seed 000) Tables 4.9-4.16: fictitious-mass modes vs direct Nastran modes, frequency error "
+             "about 1 % or less, MAC 1.00, for nominal, elevator-, rudder- and all-ailerons-free stiffness")
+
+
+def _vla_fm_rows():
+    from models.vla import build_structure
+    det, errs, macs = {}, [], []
+    for v in ("actuator", "bush"):
+        s = build_structure(v)
+        for name, c in s.fm_checks.items():
+            det[f"{v}/{name}"] = {"max_error_pct": c["max_error_pct"], "min_mac": c["min_mac_elastic"],
+                                  "min_mac_unweighted": c["min_mac_unweighted_elastic"],
+                                  "rigid_subspace_mac": c["rigid_subspace_mac"]}
+            errs.append(c["max_error_pct"])
+            macs.append(c["min_mac_elastic"])
+    note = {"variants": det, "n_modes": 40, "cutoff_hz": s.meta["cutoff_hz"],
+            "mac": "mass-weighted; the unweighted all-DOF MAC is in the details (massless horn/bracket DOFs "
+                   "lower it)"}
+    return [
+        ValidationRow("fm-frequencies", float(max(errs)), 0.0, "max abs frequency error % (elastic modes)", 1.0,
+                      THESIS_FM, tolerance_kind="absolute", details=note),
+        ValidationRow("fm-mac", float(min(macs)), 1.0, "min MAC (elastic modes)", 0.01, THESIS_FM,
+                      tolerance_kind="absolute", details=note),
+    ]
+
+
+row("fm-frequencies", "fm-mac")(_vla_fm_rows)
+
+
+@row("bush-vs-actuator-mac")
+def _bush_vs_actuator():
+    from models.vla.checks import bush_vs_actuator
+    d = bush_vs_actuator()
+    return [ValidationRow("bush-vs-actuator-mac", d["min_mac"], 1.0, "min MAC, elastic modes below the cut-off",
+                          0.01, "Thesis (seed 000) Table 4.8: bush vs actuator implemented GFEM, MAC 1.00, "
+                          "frequency differences up to 1.07 %", tolerance_kind="absolute", details=d)]
+
+
+@row("backup-stiffness-identification")
+def _backup_identification():
+    from models.vla.checks import backup_validation, rod_formula_check
+    d = backup_validation()
+    worst = max(max(v["rel_diff_cs"], v["rel_diff_main"]) for v in d.values())
+    return [ValidationRow(
+        "backup-stiffness-identification", float(worst), 0.0,
+        "max relative change of the back-up stiffnesses between two actuator areas (x100)", 1e-3,
+        "Thesis (seed 000) Tables 4.2-4.3: back-ups identified with 500 and 5 mm2 actuators are identical",
+        tolerance_kind="absolute", details={"surfaces": d, "rod_formula": rod_formula_check()})]
+
+
 def run_rows(only: str | None = None) -> list[ValidationRow]:
     """Compute all rows (or the one named ``only``)."""
     if only is not None and only not in ROWS:

@@ -32,6 +32,7 @@ __all__ = ["GafInterpolator", "PkResult", "FlutterCrossing", "pk_flutter", "stat
            "max_growth_rate"]
 
 K_MIN = 1e-4
+G_NOISE = 1e-8      #: |g| below this on both sides of a sign change is rounding, not a crossing
 
 
 class GafInterpolator:
@@ -50,6 +51,10 @@ class GafInterpolator:
     def __call__(self, k: float) -> np.ndarray:
         if k > self.k[-1] and self.rfa is not None:
             return self.rfa.evaluate(np.array([k]))[0]
+        if k < self.k[0] and self.k[0] > 0:
+            # below the table: Q_R held, Q_I → 0 linearly with k (Q_I/k stays finite as in the table)
+            q0 = self(self.k[0])
+            return q0.real + 1j * q0.imag * (max(k, 0.0) / self.k[0])
         kk = min(max(k, self.k[0]), self.k[-1])
         if self._re is None:
             re = np.array([np.interp(kk, self.k, self.q.real[:, i, j]) for i in range(self.q.shape[1])
@@ -92,6 +97,7 @@ class PkResult:
     crossings: list = field(default_factory=list)
     density_kg_m3: float = 0.0
     converged: np.ndarray | None = None
+    roots: np.ndarray | None = None       #: (n_modes, nv) converged p [rad/s]
 
     @property
     def flutter(self) -> FlutterCrossing | None:
@@ -137,6 +143,25 @@ def _solve_mode(gm, gc, gk, q_of_k, rho, v, c, p_guess, max_iter=60, tol=1e-9):
     return p, False
 
 
+def _separate_duplicates(p, ok, gm, gc, gk, q_of_k, rho, v, c):
+    """Re-solve branches that converged onto the same root, from the nearest root not yet taken."""
+    n = p.size
+    for j in range(n):
+        for i in range(j):
+            if abs(p[j] - p[i]) > 1e-6 * max(abs(p[i]), 1.0):
+                continue
+            k = abs(p[j].imag) * c / (2 * v) if v > 0 else 0.0
+            cand = _roots(gm, gc, gk, q_of_k, rho, v, c, k)
+            cand = cand[cand.imag >= -1e-12]
+            taken = np.delete(p, j)
+            free = [r for r in cand if np.min(np.abs(taken - r)) > 1e-6 * max(abs(r), 1.0)]
+            if not free:
+                break
+            start = min(free, key=lambda r: abs(r - p[j]))
+            p[j], ok[j] = _solve_mode(gm, gc, gk, q_of_k, rho, v, c, start)
+            break
+
+
 def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = None,
                stiffness_ratios=None, rfa: RogerRFA | None = None, refine: bool = True) -> PkResult:
     """p-k analysis over ``speeds`` [m/s] at density [kg/m³].
@@ -173,16 +198,21 @@ def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = N
             p, ok = _solve_mode(gm, gc, gk, q_of_k, rho, v, c, guess)
             pks[j, i] = p
             conv[j, i] = ok
-            w = abs(p.imag)
-            g[j, i] = 2 * p.real / w if w > 1e-9 else np.sign(p.real) * np.inf
+        _separate_duplicates(pks[:, i], conv[:, i], gm, gc, gk, q_of_k, rho, v, c)
+    for j in range(n):
+        for i in range(nv):
+            w = abs(pks[j, i].imag)
+            g[j, i] = 2 * pks[j, i].real / w if w > 1e-9 else np.sign(pks[j, i].real) * np.inf
             f[j, i] = w / (2 * np.pi)
     res = PkResult(speeds_m_s=speeds, damping_g=g, frequency_hz=f, mode_labels=labels, density_kg_m3=rho,
-                   converged=conv)
+                   converged=conv, roots=pks.copy())
     for j in range(n):
         for i in range(nv - 1):
             g0, g1 = g[j, i], g[j, i + 1]
             if not (np.isfinite(g0) and np.isfinite(g1)) or g0 * g1 > 0 or g0 == g1:
                 continue
+            if max(abs(g0), abs(g1)) < G_NOISE:
+                continue          # a mode without aerodynamic or structural damping: g ≈ 0 to rounding
             va, vb = speeds[i], speeds[i + 1]
             if refine:
                 def gfun(vv, pa=pks[j, i], pb=pks[j, i + 1], va=va, vb=vb):

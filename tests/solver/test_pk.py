@@ -56,3 +56,19 @@ def test_bad_speeds():
         pk_flutter(m, 1.225, [5.0, np.nan])
     with pytest.raises(ValueError, match="density"):
         pk_flutter(m, -1.0, [5.0, 6.0])
+
+
+def test_undamped_mode_without_aerodynamics_gives_no_false_crossings():
+    model = oscillator(mass=1.0, c=0.0, k_hinge=100.0)
+    r = pk_flutter(model, 1.0, np.linspace(1, 50, 40))
+    assert r.crossings == [] and np.all(np.abs(r.damping_g) < 1e-8)
+    assert r.roots.shape == (1, 40)
+
+
+def test_below_table_q_imag_vanishes_linearly():
+    from solver.pk import GafInterpolator
+    k = np.array([0.1, 0.2, 0.4, 0.8])
+    q = (1.0 + 2j * k)[:, None, None] * np.ones((1, 1))
+    qi = GafInterpolator(k, q)
+    assert qi(0.05)[0, 0] == pytest.approx(1.0 + 0.1j)
+    assert qi(0.0)[0, 0] == pytest.approx(1.0)

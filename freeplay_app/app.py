@@ -1,0 +1,453 @@
+"""The Panel study page: sidebar controls, live plots, results card, exports.
+
+:class:`StudyApp` is a ``pn.viewable.Viewer`` around one :class:`~freeplay_app.study.Study`.
+Each browser session builds its own (``freeplay_app/main.py`` calls
+:func:`create_app`); only the immutable models and the result caches of
+:mod:`freeplay_app.study` are shared.  The widgets are made from the study's
+parameters (``from_param``), so the same study can be driven from a notebook
+or a test; this module contains no numerics.
+
+The plots are HoloViews ``DynamicMap`` s fed by ``Pipe`` streams: a new
+result updates the data of the existing Bokeh figures in place.
+"""
+from __future__ import annotations
+
+import html
+import io
+import json
+import logging
+
+import holoviews as hv
+import numpy as np
+import panel as pn
+import param
+from bokeh.models import Span
+
+from . import export, plots
+from .study import ELEMENT_KINDS, INPUT_PARAMETERS, SURFACE_ALL, Study, result_card
+
+__all__ = ["StudyApp", "create_app", "URL_PARAMETERS", "exception_handler"]
+
+log = logging.getLogger(__name__)
+
+# Canvas rendering: crisp lines in every browser (WebGL without a GPU draws artefacts) and in the
+# HTML export; the largest glyph has a few thousand points, well within what a canvas draws fast.
+hv.renderer("bokeh").webgl = False
+
+#: study parameters encoded in the page URL (query string keys = parameter names)
+URL_PARAMETERS = tuple(p for p in INPUT_PARAMETERS)
+
+SIDEBAR_WIDTH = 330
+CARD_CSS = """
+.fp-card table {border-collapse: collapse; width: 100%; font-size: 0.95em;}
+.fp-card td {padding: 3px 6px; border-bottom: 1px solid #e5e5e5;}
+.fp-card td.k {color: #555;}
+.fp-card td.v {font-weight: 600; text-align: right; font-variant-numeric: tabular-nums;}
+.fp-status {display: inline-block; padding: 2px 10px; border-radius: 10px; color: white; font-weight: 700;}
+.fp-lco {background: #1f77b4;} .fp-decays {background: #4c9a2a;} .fp-diverges {background: #d62728;}
+.fp-none {background: #999;}
+.fp-why {margin: 6px 0 8px 0; color: #333;}
+"""
+
+
+def exception_handler(exc: BaseException) -> None:
+    """Panel exception handler: log the traceback, show only a one-line message in the page."""
+    log.error("callback failed", exc_info=exc)
+    text = f"{type(exc).__name__}: {exc}"
+    try:
+        if pn.state.notifications is not None:
+            pn.state.notifications.error(text[:300], duration=8000)
+    except Exception:  # never let the handler itself fail
+        pass
+
+
+def _card_html(card: dict) -> str:
+    key = card.get("status_key", "")
+    cls = ("fp-lco" if key.startswith("lco") else "fp-decays" if key == "decays"
+           else "fp-diverges" if key == "diverges" else "fp-none")
+    rows = [("LCO amplitude (hinge)", card["amplitude_deg"]), ("frequency", card["frequency_hz"]),
+            ("RMS acceleration", card["acceleration_rms_g"]),
+            ("allowable freeplay (0.12 g)", card["allowable_freeplay_deg"]),
+            ("airspeed", card["speed"]), ("freeplay ±δ0", card["freeplay_deg"]),
+            ("flutter speed (nominal)", card["flutter_speed"]), ("run time", card["run_time"])]
+    body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
+                   for k, v in rows)
+    return (f'<div class="fp-card" data-status="{html.escape(key)}">'
+            f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>'
+            f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
+
+
+class StudyApp(pn.viewable.Viewer):
+    """One session's study page.
+
+    Parameters
+    ----------
+    study : Study, optional
+        The study to show (default: a new one running its work in the
+        background of this session).
+    sync_url : bool
+        Keep the settings in the page URL (``pn.state.location``).
+    """
+
+    study = param.ClassSelector(class_=Study, constant=True)
+
+    def __init__(self, study: Study | None = None, sync_url: bool = True, **params):
+        if study is None:
+            study = Study(dispatch=pn.state.execute, defer=True, batch=_batch)
+        super().__init__(study=study, **params)
+        self._structure = None
+        self._build_widgets()
+        self._build_outputs()
+        self._build_plots()
+        s = self.study
+        s.param.watch(self._on_lco, ["lco"])
+        s.param.watch(self._on_flutter, ["flutter_nominal", "flutter_free"])
+        s.param.watch(self._on_df, ["df_curve"])
+        s.param.watch(self._on_sweep, ["sweep", "sweep_done", "sweep_total"])
+        s.param.watch(self._on_error, ["error", "note"])
+        s.param.watch(self._on_busy, ["busy"])
+        s.param.watch(self._on_info, ["info", "surface", "disturbance_kind"])
+        s.param.watch(self._on_freeplays, ["freeplay_by_surface_deg"])
+        self._on_info()
+        self._on_error()
+        self._on_sweep()
+        self._update_headers()
+        self._update_card()
+        self._location = None
+        if sync_url and pn.state.location is not None and pn.state.curdoc is not None \
+                and pn.state.curdoc.session_context is not None:
+            self._location = loc = pn.state.location
+            loc.sync(s, {p: p for p in URL_PARAMETERS}, on_error=lambda bad: s.apply(**bad))
+            loc.param.watch(self._complete_url, "search")
+        pn.state.onload(self._loaded)
+
+    # ------------------------------------------------------------ widgets
+    def _build_widgets(self) -> None:
+        s = self.study
+        W = pn.widgets
+        self.w_model = W.Select.from_param(s.param.model, sizing_mode="stretch_width")
+        self.w_kind = W.Select.from_param(s.param.element_kind, sizing_mode="stretch_width")
+        self.kind_note = pn.pane.Markdown("", styles={"font-size": "0.85em", "color": "#666"}, margin=(0, 10))
+        self.w_surface = W.Select.from_param(s.param.surface, sizing_mode="stretch_width")
+        self.w_freeplay = _number(s.param.freeplay_deg, "fp-freeplay")
+        self.surface_freeplays = pn.Column(sizing_mode="stretch_width", margin=0)
+        self.w_speed = _number(s.param.speed_m_s, "fp-speed")
+        self.w_mach = _number(s.param.mach, "fp-mach")
+        self.w_alt = _number(s.param.altitude_ft, "fp-altitude")
+        self.w_gaf_mach = W.Select.from_param(s.param.gaf_mach, sizing_mode="stretch_width")
+        self.w_formulation = W.Select.from_param(s.param.formulation, sizing_mode="stretch_width")
+        self.w_dist = W.Select.from_param(s.param.disturbance_kind, sizing_mode="stretch_width")
+        self.w_mode = W.Select.from_param(s.param.disturbance_mode, sizing_mode="stretch_width")
+        self.w_modal = W.FloatInput.from_param(s.param.disturbance_modal, sizing_mode="stretch_width")
+        self.w_dist_deg = W.FloatInput.from_param(s.param.disturbance_deg, sizing_mode="stretch_width")
+        self.w_pulse = W.FloatInput.from_param(s.param.pulse_s, sizing_mode="stretch_width")
+        self.w_duration = _number(s.param.duration_s, "fp-duration")
+        self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
+
+        self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
+                                      label="Time histories (CSV)", button_type="primary", button_style="outline",
+                                      sizing_mode="stretch_width")
+        self.dl_summary = W.FileDownload(callback=self._csv_summary, filename="summary.csv",
+                                         label="Summary (CSV)", button_type="primary", button_style="outline",
+                                         sizing_mode="stretch_width")
+        self.dl_html = W.FileDownload(callback=self._html_plots, filename="plots.html",
+                                      label="Plots (standalone HTML)", button_type="primary",
+                                      button_style="outline", sizing_mode="stretch_width")
+        md = dict(styles={"font-size": "0.85em", "color": "#666"}, margin=(0, 10))
+        self.sidebar = pn.Column(
+            "### Case", self.w_model, self.w_surface, self.w_freeplay, self.surface_freeplays,
+            self.w_kind, self.kind_note,
+            "### Envelope point", self.w_speed, self.w_mach, self.w_alt, self.w_gaf_mach,
+            "### Simulation", self.w_formulation, self.w_dist, self.w_mode, self.w_modal, self.w_dist_deg,
+            self.w_pulse, self.w_duration, self.w_sweep_n,
+            "### Export", self.dl_time, self.dl_summary, self.dl_html,
+            pn.pane.Markdown("PNG: the save tool in each plot's toolbar. The page URL encodes every setting: "
+                             "copy it to share this study.", **md),
+            sizing_mode="stretch_width",
+        )
+
+    def _build_outputs(self) -> None:
+        self.alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width",
+                                   css_classes=["fp-error"])
+        self.note = pn.pane.Alert("", alert_type="info", visible=False, sizing_mode="stretch_width",
+                                  css_classes=["fp-note"])
+        self.card = pn.pane.HTML("", stylesheets=[CARD_CSS], css_classes=["fp-results"], width=360,
+                                 min_height=300)
+        self.progress = pn.indicators.Progress(value=0, max=1, bar_color="info", sizing_mode="stretch_width",
+                                               height=14, css_classes=["fp-progress"])
+        self.df_header = pn.pane.Markdown("### Describing function vs time domain", margin=(0, 10))
+        self.flutter_header = pn.pane.Markdown("### Flutter (p-k)", margin=(0, 10))
+        self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
+                                          css_classes=["fp-progress-text"])
+
+    # ------------------------------------------------------------ plots
+    def _structure_key(self, lco=None):
+        s = self.study
+        lco = lco if lco is not None else s.lco
+        n_acc = len(lco.acceleration_outputs) if lco is not None else 0
+        els = tuple(lco.result.element_names) if lco is not None else ()
+        return (s.model, s.element_kind, s.surface, els, n_acc)
+
+    def _build_plots(self) -> None:
+        s = self.study
+        self._structure = self._structure_key()
+        self.lco_pipe = hv.streams.Pipe(data=s.lco, rename={"data": "lco"})
+        self.flutter_pipe = hv.streams.Pipe(data=(s.flutter_nominal, s.flutter_free), rename={"data": "flutter"})
+        self.df_pipe = hv.streams.Pipe(data=s.df_curve, rename={"data": "df"})
+        self.sweep_pipe = hv.streams.Pipe(data=list(s.sweep), rename={"data": "sweep"})
+        elements = None if s.surface == SURFACE_ALL else [s.surface]
+
+        def dmap(fn, *streams):
+            return hv.DynamicMap(fn, streams=list(streams))
+
+        time_obj = (dmap(lambda lco: plots.hinge_plot(lco, elements), self.lco_pipe)
+                    + dmap(plots.acceleration_plot, self.lco_pipe)).cols(1).opts(shared_axes=True)
+        phase_obj = (dmap(plots.hinge_phase_plot, self.lco_pipe)
+                     + dmap(plots.acceleration_phase_plot, self.lco_pipe)).cols(2).opts(shared_axes=False)
+        current = dmap(plots.current_point_plot, self.lco_pipe)
+        # the layers that follow the current run are separate DynamicMaps, so that a new run
+        # redraws only them (and not the describing-function or p-k curves)
+        df_obj = (dmap(lambda df, sweep, flutter: plots.df_background(df, sweep, flutter[0]).opts(*plots.df_options()),
+                       self.df_pipe, self.sweep_pipe, self.flutter_pipe) * current).opts(plots.df_options()[-1])
+
+        # the current airspeed on V-g and V-f is a Bokeh Span moved directly (see _move_speed_markers):
+        # redrawing the p-k overlays through HoloViews for every run costs ~0.1 s
+        self._spans = {}
+        vg = dmap(lambda flutter: plots.vg_background(*flutter).opts(
+            *plots.flutter_options("g"), hv.opts.Overlay(hooks=[self._span_hook("g")])), self.flutter_pipe)
+        vf = dmap(lambda flutter: plots.vf_background(*flutter).opts(
+            *plots.flutter_options("f"), hv.opts.Overlay(hooks=[self._span_hook("f")])), self.flutter_pipe)
+        fl_obj = (vg + vf).cols(1).opts(shared_axes=True)
+        if not hasattr(self, "time_pane"):
+            kw = dict(sizing_mode="stretch_width", linked_axes=False)
+            self.time_pane = pn.pane.HoloViews(time_obj, css_classes=["fp-time"], min_height=540, **kw)
+            self.phase_pane = pn.pane.HoloViews(phase_obj, css_classes=["fp-phase"], min_height=280, **kw)
+            self.df_pane = pn.pane.HoloViews(df_obj, css_classes=["fp-df"], min_height=340, **kw)
+            self.flutter_pane = pn.pane.HoloViews(fl_obj, css_classes=["fp-flutter"], min_height=540, **kw)
+        else:
+            self.time_pane.object = time_obj
+            self.phase_pane.object = phase_obj
+            self.df_pane.object = df_obj
+            self.flutter_pane.object = fl_obj
+
+    def _span_hook(self, key):
+        def hook(plot, element):
+            fig = plot.state
+            span = self._spans.get(key)
+            if span is None or span not in fig.center:
+                span = Span(location=_speed(self.study.lco), dimension="height", line_color="#ff7f0e",
+                            line_width=2, name=f"current_speed_{key}")
+                fig.add_layout(span)
+                self._spans[key] = span
+        return hook
+
+    def _move_speed_markers(self, speed_m_s):
+        for span in self._spans.values():
+            if span.location != speed_m_s:
+                span.location = speed_m_s
+
+    # ------------------------------------------------------------ reactions
+    def _on_lco(self, *_):
+        lco = self.study.lco
+        if self._structure_key(lco) != self._structure:
+            self._build_plots()
+        else:
+            self.lco_pipe.send(lco)
+        self._move_speed_markers(_speed(lco))
+        self._update_card()
+        self.dl_time.filename = export.export_filename(lco, "time", "csv")
+        self.dl_summary.filename = export.export_filename(lco, "summary", "csv")
+        self.dl_html.filename = export.export_filename(lco, "plots", "html")
+
+    def _on_flutter(self, *_):
+        s = self.study
+        if self._structure_key() != self._structure:
+            self._build_plots()
+        else:
+            self.flutter_pipe.send((s.flutter_nominal, s.flutter_free))
+        self._update_headers()
+        self._update_card()
+
+    def _update_headers(self):
+        s = self.study
+        self.flutter_header.object = "### Flutter (p-k): " + plots.flutter_speeds_text(s.flutter_nominal,
+                                                                                       s.flutter_free)
+        c = s.df_curve
+        self.df_header.object = ("### LCO amplitude: describing function vs time domain"
+                                 + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
+
+    def _on_df(self, *_):
+        self.df_pipe.send(self.study.df_curve)
+        self._update_headers()
+
+    def _on_sweep(self, *_):
+        s = self.study
+        if self.sweep_pipe.data != s.sweep:
+            self.sweep_pipe.send(list(s.sweep))
+        total = max(s.sweep_total, 1)
+        self.progress.max = total
+        self.progress.value = min(s.sweep_done, total)
+        running = s.sweep_done < s.sweep_total
+        self.progress.active = False
+        self.progress.bar_color = "info" if running else "success"
+        text = f"Time-domain sweep: {s.sweep_done}/{s.sweep_total} speeds" + (" …" if running else " (done)")
+        self.progress_text.object = (f'<span class="fp-sweep" data-done="{int(not running)}">'
+                                     f'{html.escape(text)}</span>')
+
+    def _on_error(self, *_):
+        e, n = self.study.error, self.study.note
+        self.alert.object = html.escape(e) if e else ""
+        self.alert.visible = bool(e)
+        self.note.object = html.escape(n) if n else ""
+        self.note.visible = bool(n)
+
+    def _on_busy(self, *_):
+        busy = set(self.study.busy)
+        self.time_pane.loading = "lco" in busy
+        self.phase_pane.loading = "lco" in busy
+        self.flutter_pane.loading = "flutter" in busy
+        self.df_pane.loading = "df" in busy
+
+    def _on_info(self, *_):
+        s = self.study
+        info = s.info
+        if info is None:
+            return
+        envelope = info.envelope
+        self.w_speed.visible = not envelope
+        self.w_mach.visible = envelope
+        self.w_alt.visible = envelope
+        self.w_gaf_mach.visible = not envelope and len(s.param.gaf_mach.objects) > 1
+        all_surfaces = s.surface == SURFACE_ALL
+        self.w_freeplay.visible = not all_surfaces and bool(info.element_names)
+        self.surface_freeplays.visible = all_surfaces
+        if all_surfaces and len(self.surface_freeplays) != len(info.element_names):
+            self._build_surface_freeplays()
+        self.w_kind.disabled_options = [k for k in ELEMENT_KINDS if k not in info.kinds_available]
+        self.kind_note.object = info.kind_note
+        self.kind_note.visible = bool(info.kind_note)
+        kind = s.disturbance_kind
+        self.w_mode.visible = self.w_modal.visible = kind == "modal"
+        self.w_dist_deg.visible = kind in ("hinge", "pulse")
+        self.w_pulse.visible = kind == "pulse"
+
+    def _build_surface_freeplays(self):
+        s = self.study
+        hi = s.param.freeplay_deg.bounds[1]
+        ws = []
+        for name in s.info.element_names:
+            w = pn.widgets.FloatInput(name=f"{name} freeplay ±δ0 (deg)", start=0.0, end=hi, step=0.01,
+                                      value=float(s.freeplay_by_surface_deg.get(name, 0.0)),
+                                      sizing_mode="stretch_width", css_classes=[f"fp-freeplay-{name}"])
+            w.param.watch(lambda e, name=name: self._set_surface_freeplay(name, e.new), "value")
+            ws.append(w)
+        self.surface_freeplays.objects = ws
+
+    def _set_surface_freeplay(self, name, value):
+        s = self.study
+        s.freeplay_by_surface_deg = {**s.freeplay_by_surface_deg, name: float(value)}
+
+    def _on_freeplays(self, *_):
+        s = self.study
+        for w, name in zip(self.surface_freeplays, s.info.element_names if s.info else ()):
+            v = s.freeplay_by_surface_deg.get(name)
+            if v is not None and w.value != v:
+                w.value = v
+
+    def _update_card(self):
+        s = self.study
+        self.card.object = _card_html(result_card(s.lco, s.flutter_nominal))
+
+    def _loaded(self):
+        self.study.resume()
+
+    def _complete_url(self, *_):
+        """Put every setting in the URL (the browser reports its own, shorter, search on load)."""
+        loc = self._location
+        q = loc.query_params
+        missing = [p for p in URL_PARAMETERS if p not in q]
+        if not missing:
+            return
+        s = self.study
+        values = {}
+        for p in URL_PARAMETERS:
+            v = getattr(s, p)
+            try:
+                v = s.param[p].serialize(v)
+            except Exception:
+                pass
+            values[p] = v if isinstance(v, str) else json.dumps(v)
+        loc.update_query(**values)
+
+    # ------------------------------------------------------------ exports
+    def _settings(self) -> dict:
+        s = self.study
+        return {p: getattr(s, p) for p in URL_PARAMETERS}
+
+    def _csv_time(self):
+        lco = self.study.lco
+        if lco is None:
+            return io.StringIO("no result\n")
+        return io.StringIO(export.time_history_csv(lco))
+
+    def _csv_summary(self):
+        s = self.study
+        return io.StringIO(export.summary_csv(s.lco, s.flutter_nominal, s.flutter_free, self._settings()))
+
+    def _html_plots(self):
+        s = self.study
+        return io.StringIO(export.plots_html(s.lco, s.flutter_nominal, s.flutter_free, s.df_curve, s.sweep))
+
+    # ------------------------------------------------------------ layout
+    def main_area(self) -> pn.Column:
+        intro = pn.pane.Markdown(
+            "Freeplay limit-cycle oscillation of a control surface by the equivalent-stiffness method. "
+            "Change the case in the sidebar; the plots follow. See docs/app.md for what each plot shows.",
+            margin=(0, 10))
+        top = pn.Row(pn.Column("### Results", self.card, width=380), pn.Column("### Time histories",
+                     self.time_pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")
+        return pn.Column(intro, self.alert, self.note, top, "### Phase portraits (converged window)", self.phase_pane,
+                         pn.Row(pn.Column(self.df_header, self.progress_text,
+                                          self.progress, self.df_pane, sizing_mode="stretch_width"),
+                                pn.Column(self.flutter_header, self.flutter_pane, sizing_mode="stretch_width"),
+                                sizing_mode="stretch_width"),
+                         sizing_mode="stretch_width")
+
+    def template(self) -> pn.template.BaseTemplate:
+        """The full page (sidebar + main area) as a Panel template."""
+        return pn.template.BootstrapTemplate(
+            title="Freeplay LCO study", sidebar=[self.sidebar], main=[self.main_area()],
+            sidebar_width=SIDEBAR_WIDTH, header_background="#1f4e79",
+        )
+
+    def __panel__(self):
+        return pn.Row(pn.Column(self.sidebar, width=SIDEBAR_WIDTH), self.main_area(), sizing_mode="stretch_width")
+
+
+def _number(parameter, css: str) -> pn.Row:
+    """A throttled slider (acts on release) beside a number box, both made from ``parameter``.
+
+    The box gets the CSS class ``css`` (tests and benchmarks type into ``.css input``).
+    Two Python-linked widgets instead of an ``EditableFloatSlider``: its JavaScript
+    link costs ~0.1 s of page build per widget.
+    """
+    slider = pn.widgets.FloatSlider.from_param(parameter, throttled=True, show_value=False,
+                                               sizing_mode="stretch_width", css_classes=[f"{css}-slider"])
+    box = pn.widgets.FloatInput.from_param(parameter, name="", width=95, css_classes=[css], align="end")
+    row = pn.Row(slider, box, sizing_mode="stretch_width")
+    row.slider, row.box = slider, box
+    return row
+
+
+def _batch():
+    """Hold the document while a result is published: one message, one model-graph recompute."""
+    return pn.io.hold(freeze=True)
+
+
+def _speed(lco):
+    return None if lco is None else lco.speed_m_s
+
+
+def create_app(study: Study | None = None) -> pn.template.BaseTemplate:
+    """Build one session's page (called by ``freeplay_app/main.py`` for every browser session)."""
+    return StudyApp(study=study).template()

@@ -1,0 +1,914 @@
+"""The study component: one freeplay LCO study as a ``param.Parameterized``.
+
+:class:`Study` holds the inputs of a study (model, control surface, freeplay,
+envelope point, element, formulation, disturbance, duration) as parameters,
+validates them, and keeps four results up to date by calling the solver:
+
+``lco``
+    :class:`solver.study.LcoStudy` of the current inputs (:func:`solver.study.run_lco`).
+``flutter_nominal``, ``flutter_free``
+    :class:`solver.study.FlutterStudy` at nominal and at zero hinge stiffness
+    (:func:`solver.study.flutter_analysis`).
+``df_curve``
+    :class:`solver.study.DfCurve` (:func:`solver.study.describing_function_curve`).
+``sweep``
+    :class:`SweepPoint` list: the time-domain LCO amplitude at a few speeds.
+
+Each result is recomputed only when the inputs it depends on change, exactly
+once per change.  With ``dispatch=None`` (a notebook, a test) the work runs
+inline when a parameter is set; the served app passes ``dispatch=pn.state.execute``
+and the work runs on a thread pool, newest inputs first, superseding stale
+work, so the page never freezes.  This module does not import Panel.
+
+Units: SI inside; the parameters a person sets are in degrees (angles) and
+feet (altitude) and say so in their labels.
+"""
+from __future__ import annotations
+
+import asyncio
+import collections
+import contextlib
+import logging
+import math
+import os
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+import param
+
+import models as _models
+from solver.describing_function import amplitude_from_stiffness_ratio
+from solver.study import (DfCurve, FlutterStudy, LcoStudy, describing_function_curve,
+                          flutter_analysis, run_lco)
+from solver.timedomain import DISTURBANCE_KINDS, FORMULATIONS, Disturbance
+
+from . import envelope as env
+
+__all__ = ["SURFACE_ALL", "NO_SURFACE", "ELEMENT_KINDS", "INPUT_PARAMETERS", "ModelInfo", "StudyInputs", "SweepPoint",
+           "Study", "model_info", "sweep_speeds", "scale_df_curve", "result_card", "clear_caches"]
+
+log = logging.getLogger(__name__)
+
+SURFACE_ALL = "all"                 #: surface choice that puts freeplay on every element
+NO_SURFACE = "(none)"               #: surface choice of a model without nonlinear elements
+ELEMENT_KINDS = ("bush", "actuator")
+KIND_LABELS = {"bush": "bush (hinge spring)", "actuator": "actuator (rod + back-up)"}
+#: parameters that are inputs of the study (all of them are synced to the URL)
+INPUT_PARAMETERS = ("model", "element_kind", "surface", "freeplay_deg", "freeplay_by_surface_deg", "speed_m_s",
+                    "mach", "altitude_ft", "gaf_mach", "formulation", "disturbance_kind", "disturbance_mode",
+                    "disturbance_modal", "disturbance_deg", "pulse_s", "duration_s", "sweep_points")
+JOBS = ("lco", "flutter", "df", "sweep")
+#: print the time of every job to stderr (set FREEPLAY_APP_TIMING=1)
+_TIMING_LOG = os.environ.get("FREEPLAY_APP_TIMING", "") not in ("", "0")
+
+_EXECUTOR: ThreadPoolExecutor | None = None
+_EXECUTOR_LOCK = threading.Lock()
+
+
+def _executor() -> ThreadPoolExecutor:
+    """Process-wide worker pool (2 threads; each session runs one job at a time)."""
+    global _EXECUTOR
+    with _EXECUTOR_LOCK:
+        if _EXECUTOR is None:
+            _EXECUTOR = ThreadPoolExecutor(max_workers=2, thread_name_prefix="freeplay-study")
+        return _EXECUTOR
+
+
+# ---------------------------------------------------------------- models
+@dataclass(frozen=True)
+class ModelInfo:
+    """What the UI needs to know about a model (read from ``models`` and ``model.meta``).
+
+    Attributes
+    ----------
+    name : str
+        Registry name.
+    description : str
+    element_names : tuple of str
+    element_kind : str
+        Kind of the elements of the built model (``"bush"`` or ``"actuator"``).
+    kinds_available : tuple of str
+        Element kinds the registry can build for this model.
+    kind_note : str
+        Why a kind is unavailable (empty if both are).
+    concentrated : bool
+        Every element is a concentrated bush (the offset-moment formulation applies).
+    mode_names : tuple of str
+    envelope : bool
+        Mach/altitude envelope (else airspeed).
+    speed_range_m_s : (float, float)
+    freeplay_deg : dict
+        Default freeplay of each element [deg].
+    acceleration_label : str
+        What the acceleration criterion measures, e.g. "plunge acceleration".
+    """
+
+    name: str
+    description: str
+    element_names: tuple
+    element_kind: str
+    kinds_available: tuple
+    kind_note: str
+    concentrated: bool
+    mode_names: tuple
+    envelope: bool
+    speed_range_m_s: tuple
+    freeplay_deg: dict = field(hash=False, compare=False, default_factory=dict)
+    acceleration_label: str = "acceleration"
+
+
+def _registry_build(registry, name: str, kind: str | None):
+    if kind is None:
+        return registry.build_cached(name)
+    return registry.build(name, element_kind=kind)
+
+
+_MODEL_CACHE: dict = {}
+_MODEL_LOCK = threading.Lock()
+
+
+def load_model(name: str, kind: str | None = None, registry=None):
+    """The model ``name`` built once per process (with elements of ``kind`` if given).
+
+    ``kind`` ``None`` or the built model's own kind gives ``registry.build_cached(name)``;
+    another kind asks ``registry.build(name, element_kind=kind)``.  Models are
+    shared between sessions and treated as immutable.
+    """
+    registry = registry or _models
+    base = registry.build_cached(name)
+    if kind is None or all(e.kind == kind for e in base.elements):
+        return base
+    key = (id(registry), name, kind)
+    with _MODEL_LOCK:
+        if key not in _MODEL_CACHE:
+            try:
+                _MODEL_CACHE[key] = _registry_build(registry, name, kind)
+            except TypeError as exc:
+                raise ValueError(f"model {name!r} has no {kind} variant") from exc
+        return _MODEL_CACHE[key]
+
+
+def model_info(model, name: str | None = None) -> ModelInfo:
+    """Describe a built model for the UI (see :class:`ModelInfo`)."""
+    kinds_built = sorted({e.kind for e in model.elements})
+    declared = model.meta.get("element_kinds")
+    available = tuple(k for k in ELEMENT_KINDS if k in (declared or kinds_built))
+    missing = [k for k in ELEMENT_KINDS if k not in available]
+    label = name or model.name
+    note = ""
+    if missing:
+        has = " and ".join(KIND_LABELS[k] for k in available) or "no nonlinear"
+        note = f"{' and '.join(missing)}: not available, {label} has only {has} elements"
+    acc = model.meta.get("acceleration_outputs") or model.meta.get("acceleration_output") or []
+    acc = [acc] if isinstance(acc, str) else list(acc)
+    if acc:
+        labels = []
+        for a in acc:
+            try:
+                o = model.output(a)
+                labels.append(o.label or o.name)
+            except KeyError:
+                labels.append(a)
+        acc_label = ", ".join(labels)
+    else:
+        acc_label = "no acceleration output"
+    return ModelInfo(
+        name=label, description=model.description, element_names=tuple(e.name for e in model.elements),
+        element_kind=kinds_built[0] if kinds_built else "bush", kinds_available=available, kind_note=note,
+        concentrated=all(e.is_concentrated for e in model.elements), mode_names=tuple(model.mode_names),
+        envelope=env.has_envelope(model), speed_range_m_s=env.speed_range(model),
+        freeplay_deg={e.name: float(np.rad2deg(e.freeplay_rad)) for e in model.elements},
+        acceleration_label=acc_label,
+    )
+
+
+# ---------------------------------------------------------------- inputs
+@dataclass(frozen=True)
+class StudyInputs:
+    """A validated, hashable snapshot of a study's inputs (SI units).
+
+    ``freeplay_rad`` is a tuple of (element, δ0 [rad]) for every element;
+    ``element`` is the element the metrics describe.
+    """
+
+    model: str
+    element_kind: str
+    surface: str
+    element: str | None
+    freeplay_rad: tuple
+    speed_m_s: float
+    density_kg_m3: float
+    mach: float | None
+    altitude_ft: float | None
+    formulation: str
+    disturbance: Disturbance
+    duration_s: float
+    sweep_points: int
+
+    def key(self, job: str):
+        """The part of the inputs that result ``job`` depends on."""
+        if job == "lco":
+            return replace(self, sweep_points=0)
+        if job == "flutter":
+            return (self.model, self.element_kind, self.density_kg_m3, self.mach)
+        if job == "df":
+            return (self.model, self.element_kind, self.element, self.density_kg_m3, self.mach)
+        if job == "sweep":
+            return replace(self, speed_m_s=-1.0, altitude_ft=None)
+        raise KeyError(job)
+
+    @property
+    def element_freeplay_rad(self) -> float:
+        return dict(self.freeplay_rad).get(self.element, 0.0)
+
+    @property
+    def has_element(self) -> bool:
+        """False for a model without nonlinear elements (only the flutter analysis applies)."""
+        return self.element is not None
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One time-domain run of the speed sweep (the summary the DF plot needs).
+
+    Attributes
+    ----------
+    speed_m_s : float
+    status : str  ("decays", "lco-periodic", "lco-nonperiodic", "diverges")
+    amplitude_rad : float  max |δ| over the converged window [rad]
+    frequency_hz : float
+    acceleration_rms_g : float or None
+    """
+
+    speed_m_s: float
+    status: str
+    amplitude_rad: float
+    frequency_hz: float
+    acceleration_rms_g: float | None
+
+    @property
+    def is_lco(self) -> bool:
+        return self.status.startswith("lco")
+
+
+def sweep_speeds(speed_range_m_s, n: int) -> np.ndarray:
+    """``n`` sweep speeds [m/s] over the model's range (from 10 % of the top speed)."""
+    lo, hi = speed_range_m_s
+    return np.linspace(max(lo, 0.1 * hi), hi, int(n))
+
+
+def scale_df_curve(curve: DfCurve, freeplay_rad: float) -> DfCurve:
+    """The describing-function curve at another freeplay δ0 [rad].
+
+    The critical stiffness ratios do not depend on δ0; the amplitudes follow
+    from :func:`solver.describing_function.amplitude_from_stiffness_ratio`.
+    """
+    pts = [replace(p, amplitude_rad=float(amplitude_from_stiffness_ratio(p.stiffness_ratio, freeplay_rad)))
+           for p in curve.points]
+    return DfCurve(element=curve.element, freeplay_rad=float(freeplay_rad), density_kg_m3=curve.density_kg_m3,
+                   points=pts)
+
+
+# ---------------------------------------------------------------- jobs (pure, thread-safe)
+def _lco_job(model, inp: StudyInputs) -> LcoStudy:
+    return run_lco(model, inp.speed_m_s, density_kg_m3=inp.density_kg_m3, mach=inp.mach,
+                   freeplay_rad=dict(inp.freeplay_rad), disturbance=inp.disturbance, duration_s=inp.duration_s,
+                   formulation=inp.formulation, element=inp.element)
+
+
+_FLUTTER_CACHE: dict = {}
+_DF_CACHE: dict = {}
+_SWEEP_CACHE: dict = {}
+_CACHE_LOCK = threading.Lock()
+_CACHE_MAX = {"flutter": 32, "df": 32, "sweep": 4000}
+
+
+def _cached(cache: dict, limit: int, key, model, fn):
+    with _CACHE_LOCK:
+        hit = cache.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    value = fn()
+    with _CACHE_LOCK:
+        if len(cache) >= limit:
+            cache.clear()
+        cache[key] = (model, value)
+    return value
+
+
+def clear_caches() -> None:
+    """Forget the process-wide result caches (flutter, describing function, sweep)."""
+    with _CACHE_LOCK:
+        for c in (_FLUTTER_CACHE, _DF_CACHE, _SWEEP_CACHE):
+            c.clear()
+
+
+def _flutter_job(model, inp: StudyInputs) -> tuple[FlutterStudy, FlutterStudy]:
+    def fn():
+        nominal = flutter_analysis(model, density_kg_m3=inp.density_kg_m3, mach=inp.mach)
+        free = flutter_analysis(model, density_kg_m3=inp.density_kg_m3, mach=inp.mach, hinge_stiffness_factor=0.0)
+        return nominal, free
+    return _cached(_FLUTTER_CACHE, _CACHE_MAX["flutter"], (id(model),) + inp.key("flutter"), model, fn)
+
+
+def _df_job(model, inp: StudyInputs) -> DfCurve:
+    """Reference describing-function curve at δ0 = 1 rad (scaled with :func:`scale_df_curve`)."""
+    def fn():
+        return describing_function_curve(model, density_kg_m3=inp.density_kg_m3, freeplay_rad=1.0,
+                                         element=inp.element, mach=inp.mach)
+    return _cached(_DF_CACHE, _CACHE_MAX["df"], (id(model),) + inp.key("df"), model, fn)
+
+
+def _sweep_job(model, inp: StudyInputs, speed_m_s: float) -> SweepPoint:
+    def fn():
+        s = _lco_job(model, replace(inp, speed_m_s=float(speed_m_s)))
+        m = s.metrics
+        return SweepPoint(float(speed_m_s), m.status, float(m.amplitude_rad), float(m.frequency_hz),
+                          m.acceleration_rms_g)
+    return _cached(_SWEEP_CACHE, _CACHE_MAX["sweep"], (id(model), inp.key("sweep"), float(speed_m_s)), model, fn)
+
+
+def _capture(fn: Callable) -> Callable:
+    def run():
+        try:
+            return True, fn()
+        except Exception as exc:  # reported in the page as a message, never as a traceback
+            return False, exc
+    return run
+
+
+def _message(job: str, exc: BaseException) -> str:
+    what = {"lco": "time-domain run", "flutter": "flutter analysis", "df": "describing function",
+            "sweep": "speed sweep"}.get(job, job)
+    if isinstance(exc, (ValueError, KeyError)):
+        text = exc.args[0] if exc.args else str(exc)
+        return f"{what}: {text}"
+    log.exception("%s failed", what, exc_info=exc)
+    return f"{what} failed ({type(exc).__name__}: {exc})"
+
+
+# ---------------------------------------------------------------- the component
+class Study(param.Parameterized):
+    """A freeplay LCO study whose results follow its parameters.
+
+    Parameters
+    ----------
+    registry : module-like, optional
+        Provides ``MODELS``, ``DEFAULT_MODEL``, ``build_cached(name)`` and
+        ``build(name, element_kind=...)``; default the :mod:`models` package.
+    dispatch : callable, optional
+        ``dispatch(coroutine_function)`` schedules background work (the app
+        passes ``pn.state.execute``).  ``None``: compute inline.
+    defer : bool
+        With ``dispatch``: compute the fast results (run, flutter, describing
+        function) inline now and leave the sweep for :meth:`resume`.
+    atmosphere : callable, optional
+        ``atmosphere(altitude_m) -> (rho, a)`` for envelope models.
+    batch : callable, optional
+        ``batch()`` returns a context manager around the publication of new
+        results (the app passes ``pn.io.hold``, so that the page receives
+        one batch of changes per result).
+    **params
+        Initial parameter values.
+
+    Examples
+    --------
+    >>> s = Study()
+    >>> s.speed_m_s = 10.3
+    >>> s.lco.metrics.status
+    'lco-nonperiodic'
+    """
+
+    # ---- inputs
+    model = param.Selector(default=_models.DEFAULT_MODEL, objects=list(_models.MODELS), label="Model")
+    element_kind = param.Selector(default="bush", objects=list(ELEMENT_KINDS), label="Nonlinear element",
+                                  doc="Bush: concentrated hinge spring; actuator: rod in series with back-up structure.")
+    surface = param.Selector(default="flap", objects=["flap"], label="Control surface",
+                             doc="The surface with freeplay (the others stay linear); 'all': every surface.")
+    freeplay_deg = param.Number(2.12, bounds=(0.0, 10.0), step=0.01, label="Freeplay ±δ0 (deg)",
+                                doc="Half gap of the selected surface's freeplay [deg].")
+    freeplay_by_surface_deg = param.Dict(default={}, label="Freeplay per surface (deg)",
+                                         doc="Half gap of each surface [deg], used when the surface is 'all'.")
+    speed_m_s = param.Number(17.447, bounds=(0.0, 30.0), step=0.01, label="Airspeed V (m/s)")
+    mach = param.Number(0.0, bounds=(0.0, 5.0), step=0.01, label="Mach",
+                        doc="Flight Mach number (models with a Mach/altitude envelope only).")
+    altitude_ft = param.Number(0.0, bounds=(-2000.0, 80000.0), step=100.0, label="Altitude (ft)",
+                               doc="Pressure altitude [ft] (models with a Mach/altitude envelope only).")
+    gaf_mach = param.Selector(default=0.0, objects=[0.0], label="GAF Mach (table)",
+                              doc="Mach number of the aerodynamic table (airspeed models tabulated at several).")
+    formulation = param.Selector(default="equivalent-stiffness", objects=list(FORMULATIONS), label="Formulation")
+    disturbance_kind = param.Selector(default="modal", objects=list(DISTURBANCE_KINDS), label="Initial disturbance",
+                                      doc="modal: initial modal displacement; hinge: initial hinge rotation; "
+                                          "pulse: one sine cycle of hinge moment.")
+    disturbance_mode = param.Selector(default="plunge", objects=["plunge", "pitch", "flap"], label="Disturbed mode")
+    disturbance_modal = param.Number(0.01, bounds=(-1.0, 1.0), step=0.001,
+                                     label="Modal displacement (modal unit; airfoil plunge: m)")
+    disturbance_deg = param.Number(5.0, bounds=(-45.0, 45.0), step=0.1, label="Hinge rotation / pulse (deg)")
+    pulse_s = param.Number(0.1, bounds=(0.01, 2.0), step=0.01, label="Pulse length (s)")
+    duration_s = param.Number(5.0, bounds=(0.5, 30.0), step=0.5, label="Simulated duration (s)")
+    sweep_points = param.Integer(15, bounds=(3, 60), label="Sweep speeds (time domain)")
+    run_sweep = param.Boolean(True, label="Run the time-domain speed sweep")
+
+    # ---- results (set by the study)
+    info = param.ClassSelector(class_=ModelInfo, default=None, precedence=-1)
+    lco = param.ClassSelector(class_=LcoStudy, default=None, precedence=-1)
+    flutter_nominal = param.ClassSelector(class_=FlutterStudy, default=None, precedence=-1)
+    flutter_free = param.ClassSelector(class_=FlutterStudy, default=None, precedence=-1)
+    df_curve = param.ClassSelector(class_=DfCurve, default=None, precedence=-1)
+    sweep = param.List(default=[], precedence=-1)
+    sweep_done = param.Integer(0, precedence=-1)
+    sweep_total = param.Integer(0, precedence=-1)
+    error = param.String("", precedence=-1, doc="Why the last change could not be computed (empty if fine).")
+    note = param.String("", precedence=-1, doc="What does not apply to this model (e.g. no nonlinear element).")
+    busy = param.List(default=[], precedence=-1, doc="Jobs running for longer than loading_delay_s.")
+    debounce_s = param.Number(0.0, bounds=(0, 2), precedence=-1)
+    loading_delay_s = param.Number(0.15, bounds=(0, 5), precedence=-1)
+    sweep_publish_s = param.Number(0.3, bounds=(0, 10), precedence=-1,
+                                   doc="Publish new sweep points at most this often [s] (progress: every point).")
+
+    def __init__(self, registry=None, dispatch: Callable | None = None, defer: bool = False,
+                 atmosphere: Callable | None = None, batch: Callable | None = None, **params):
+        self._registry = registry or _models
+        reg_models = list(self._registry.MODELS)
+        model_name = params.pop("model", getattr(self._registry, "DEFAULT_MODEL", reg_models[0]))
+        super().__init__()
+        self.param.model.objects = reg_models
+        self.param.model.default = model_name
+        self._dispatch = dispatch
+        self._atmosphere = atmosphere
+        self._batch = batch or contextlib.nullcontext
+        self._adapting = False
+        self._worker_active = False
+        self._deferred = bool(dispatch is not None and defer)
+        self._target: StudyInputs | None = None
+        self._done: dict = {j: None for j in JOBS}
+        self._df_ref: DfCurve | None = None
+        self._sweep_key = None
+        self._sweep_speeds: np.ndarray = np.zeros(0)
+        self._sweep_points: list = []
+        self._sweep_published = 0.0
+        self._busy: set = set()
+        #: number of (re)computations of each result (for tests and benchmarks)
+        self.recomputations = {j: 0 for j in JOBS}
+        #: (job, compute [s], publish [s]) of the last jobs
+        self.timings: collections.deque = collections.deque(maxlen=200)
+        self._adapting = True
+        try:
+            self.model = model_name
+            self._adapt_to_model(kind=params.pop("element_kind", None))
+            if "surface" in params:
+                self.surface = params.pop("surface")
+                self._adapt_surface()
+            self.param.update(**params)
+            if "freeplay_deg" in params and self.surface in self.freeplay_by_surface_deg:
+                self.freeplay_by_surface_deg = {**self.freeplay_by_surface_deg, self.surface: float(self.freeplay_deg)}
+        finally:
+            self._adapting = False
+        self.param.watch(self._inputs_changed, list(INPUT_PARAMETERS) + ["run_sweep"])
+        self.refresh()
+
+    # ------------------------------------------------------------ model-dependent parameters
+    @property
+    def model_object(self):
+        """The built :class:`solver.model.ModalModel` of the current model and element kind."""
+        return load_model(self.model, self.element_kind, self._registry)
+
+    def _adapt_to_model(self, kind: str | None = None, reset: bool = True) -> None:
+        """Fit every model-dependent parameter (choices, bounds, defaults) to the model."""
+        base = self._registry.build_cached(self.model)
+        info0 = model_info(base, self.model)
+        if kind not in info0.kinds_available:
+            kind = info0.element_kind
+        model = load_model(self.model, kind, self._registry)
+        info = model_info(model, self.model)
+        info = replace(info, kinds_available=info0.kinds_available, kind_note=info0.kind_note)
+        was = self._adapting
+        self._adapting = True
+        try:
+            self.param.element_kind.constant = False
+            self.element_kind = kind
+            self.param.element_kind.constant = len(info.kinds_available) < 2
+            surfaces = (list(info.element_names) + ([SURFACE_ALL] if len(info.element_names) > 1 else [])
+                        or [NO_SURFACE])
+            self.param.surface.constant = False
+            self.param.surface.objects = surfaces
+            if self.surface not in surfaces or reset:
+                self.surface = surfaces[0]
+            self.param.surface.constant = len(surfaces) < 2
+            if reset:
+                self.freeplay_by_surface_deg = dict(info.freeplay_deg)
+            self.param.disturbance_mode.objects = list(info.mode_names)
+            if self.disturbance_mode not in info.mode_names:
+                self.disturbance_mode = info.mode_names[0]
+            self.param.formulation.constant = False
+            if not info.concentrated:
+                self.formulation = "equivalent-stiffness"
+            self.param.formulation.constant = not info.concentrated
+            if info.envelope:
+                (m_lo, m_hi), (a_lo, a_hi) = env.envelope_ranges(model)
+                if reset or not (m_lo <= self.mach <= m_hi and a_lo <= self.altitude_ft <= a_hi):
+                    self.param.mach.bounds = (min(m_lo, self.mach), max(m_hi, self.mach))
+                    self.param.altitude_ft.bounds = (min(a_lo, self.altitude_ft), max(a_hi, self.altitude_ft))
+                    self.param.update(**env.default_point(model))
+                self.param.mach.bounds = (m_lo, m_hi)
+                self.param.altitude_ft.bounds = (a_lo, a_hi)
+            else:
+                machs = env.gaf_machs(model)
+                self.param.gaf_mach.constant = False
+                self.param.gaf_mach.objects = machs
+                if reset or self.gaf_mach not in machs:
+                    self.gaf_mach = env.default_gaf_mach(model)
+                self.param.gaf_mach.constant = len(machs) < 2
+                lo, hi = info.speed_range_m_s
+                self.param.speed_m_s.bounds = (min(lo, self.speed_m_s), max(hi, self.speed_m_s))
+                self.param.speed_m_s.step = 10 ** math.floor(math.log10(max(hi - lo, 1e-9))) / 100
+                if reset or not lo <= self.speed_m_s <= hi:
+                    self.speed_m_s = env.default_point(model)["speed_m_s"]
+                self.param.speed_m_s.bounds = (lo, hi)
+            if reset:
+                # results of another model are not shown as if they were this one's
+                self._clear_results()
+            self.info = info
+            self._adapt_surface()
+        finally:
+            self._adapting = was
+
+    def _clear_results(self) -> None:
+        self._done = {j: None for j in JOBS}
+        self._df_ref = None
+        self._sweep_key = None
+        self._sweep_points = []
+        self.param.update(lco=None, flutter_nominal=None, flutter_free=None, df_curve=None, sweep=[],
+                          sweep_done=0, sweep_total=0)
+
+    def _adapt_surface(self) -> None:
+        """Show the selected surface's freeplay in ``freeplay_deg``."""
+        if self.surface in self.freeplay_by_surface_deg:
+            was = self._adapting
+            self._adapting = True
+            try:
+                self.freeplay_deg = float(np.clip(self.freeplay_by_surface_deg[self.surface],
+                                                  *self.param.freeplay_deg.bounds))
+            finally:
+                self._adapting = was
+
+    def _inputs_changed(self, *events) -> None:
+        if self._adapting:
+            return
+        names = {e.name for e in events}
+        try:
+            if "model" in names:
+                self._adapt_to_model(kind=None, reset=True)
+            elif "element_kind" in names:
+                self._adapt_to_model(kind=self.element_kind, reset=False)
+            elif "surface" in names:
+                self._adapt_surface()
+            if "freeplay_deg" in names and self.surface in self.freeplay_by_surface_deg:
+                d = dict(self.freeplay_by_surface_deg)
+                d[self.surface] = float(self.freeplay_deg)
+                self._adapting = True
+                try:
+                    self.freeplay_by_surface_deg = d
+                finally:
+                    self._adapting = False
+        except (ValueError, KeyError) as exc:
+            self.error = _message("model", exc)
+            return
+        self.refresh()
+
+    def apply(self, **values) -> bool:
+        """Set inputs from untrusted values (e.g. a URL), reporting bad ones in :attr:`error`.
+
+        ``model`` and ``element_kind`` are applied first; every value that
+        cannot be applied is named in the message and the last good result
+        stays.  Returns True if every value was applied.
+        """
+        problems = []
+        order = sorted(values, key=lambda k: (k not in ("model", "element_kind", "surface"), k))
+        for name in order:
+            if name not in INPUT_PARAMETERS and name != "run_sweep":
+                problems.append(f"unknown setting {name!r}")
+                continue
+            v = values[name]
+            p = self.param[name]
+            if isinstance(p, param.Number) and isinstance(v, str):
+                try:
+                    v = float(v)
+                except ValueError:
+                    problems.append(f"{p.label} must be a number, got {v!r}")
+                    continue
+            if isinstance(p, param.Number) and v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+                problems.append(f"{p.label} must be a finite number, got {v}")
+                continue
+            try:
+                setattr(self, name, v)
+            except (ValueError, TypeError) as exc:
+                lo, hi = getattr(p, "bounds", None) or (None, None)
+                rng = f" (allowed {lo:g} to {hi:g})" if isinstance(p, param.Number) and lo is not None else ""
+                problems.append(f"{p.label}: {v!r} rejected{rng}" if rng else f"{p.label}: {exc}")
+        if problems:
+            self.error = "; ".join(problems) + " — showing the last good result"
+            return False
+        return True
+
+    # ------------------------------------------------------------ inputs → StudyInputs
+    def inputs(self) -> StudyInputs:
+        """Validate the parameters and return them as :class:`StudyInputs` (SI).
+
+        Raises
+        ------
+        ValueError
+            Naming the parameter and its unit.
+        """
+        model = self.model_object
+        info = self.info
+        for name in ("freeplay_deg", "speed_m_s", "disturbance_modal", "disturbance_deg", "pulse_s", "duration_s"):
+            v = getattr(self, name)
+            if v is None or not math.isfinite(v):
+                raise ValueError(f"{self.param[name].label} must be a finite number, got {v}")
+        fc = env.flight_condition(model, speed_m_s=self.speed_m_s, mach=self.mach, altitude_ft=self.altitude_ft,
+                                  atmosphere=self._atmosphere, gaf_mach=self.gaf_mach)
+        names = list(info.element_names)
+        if not names:
+            fp, element = {}, None
+        elif self.surface == SURFACE_ALL:
+            fp = {}
+            for n in names:
+                v = self.freeplay_by_surface_deg.get(n, info.freeplay_deg.get(n, 0.0))
+                if v is None or not math.isfinite(v) or not 0 <= v <= self.param.freeplay_deg.bounds[1]:
+                    raise ValueError(f"freeplay of {n} must be 0-{self.param.freeplay_deg.bounds[1]:g} deg, got {v}")
+                fp[n] = float(v)
+            element = names[0]
+        else:
+            if self.surface not in names:
+                raise ValueError(f"control surface must be one of {names + [SURFACE_ALL]}, got {self.surface!r}")
+            fp = {n: (float(self.freeplay_deg) if n == self.surface else 0.0) for n in names}
+            element = self.surface
+        kind = self.disturbance_kind
+        if element is None:
+            dist = Disturbance("modal", float(self.disturbance_modal), mode=self.disturbance_mode)
+        elif kind == "modal":
+            dist = Disturbance("modal", float(self.disturbance_modal), mode=self.disturbance_mode)
+        elif kind == "hinge":
+            dist = Disturbance("hinge", float(np.deg2rad(self.disturbance_deg)), element=element)
+        else:
+            dist = Disturbance("pulse", float(np.deg2rad(self.disturbance_deg)), element=element,
+                               duration_s=float(self.pulse_s))
+        if not info.concentrated and self.formulation == "offset-moment":
+            raise ValueError("formulation offset-moment needs concentrated (bush) elements")
+        return StudyInputs(
+            model=self.model, element_kind=self.element_kind, surface=self.surface, element=element,
+            freeplay_rad=tuple((n, float(np.deg2rad(v))) for n, v in fp.items()),
+            speed_m_s=fc.speed_m_s, density_kg_m3=fc.density_kg_m3, mach=fc.mach, altitude_ft=fc.altitude_ft,
+            formulation=self.formulation, disturbance=dist, duration_s=float(self.duration_s),
+            sweep_points=int(self.sweep_points),
+        )
+
+    # ------------------------------------------------------------ scheduling
+    def refresh(self) -> None:
+        """Validate the inputs and bring every result up to date (inline or in the background)."""
+        try:
+            self._target = self.inputs()
+        except (ValueError, KeyError) as exc:
+            self.error = (exc.args[0] if exc.args else str(exc)) + " — showing the last good result"
+            return
+        with self._batch():
+            self.error = ""
+            self.note = ("" if self._target.has_element else
+                         f"{self.model} has no nonlinear element: only the flutter analysis applies")
+            self._sync_sweep_state()
+            self._publish_df()
+        if self._dispatch is None:
+            self._run_inline()
+        elif self._deferred:
+            self._run_inline(jobs=("lco", "flutter", "df"))
+        else:
+            self._kick()
+
+    def resume(self) -> None:
+        """Start the background work left by ``defer=True`` (the app calls it on page load)."""
+        self._deferred = False
+        if self._target is not None:
+            self._kick()
+
+    def _kick(self) -> None:
+        if not self._worker_active and self._next_step() is not None:
+            self._dispatch(self._worker)
+
+    def _next_step(self, jobs=JOBS):
+        """(job, key, callable) of the most urgent out-of-date result, or None."""
+        inp = self._target
+        if inp is None:
+            return None
+        try:
+            model = self.model_object
+        except (ValueError, KeyError):
+            return None
+        for job in ("lco", "flutter", "df"):
+            if job != "flutter" and not inp.has_element:
+                continue
+            if job in jobs and self._done[job] != inp.key(job):
+                fn = {"lco": _lco_job, "flutter": _flutter_job, "df": _df_job}[job]
+                return job, inp.key(job), (lambda fn=fn: fn(model, inp))
+        if "sweep" not in jobs or not self.run_sweep:
+            return None
+        skey = inp.key("sweep")
+        if self._sweep_key != skey:
+            return None
+        i = len(self._sweep_points)
+        if i >= len(self._sweep_speeds):
+            return None
+        v = float(self._sweep_speeds[i])
+        return "sweep", (skey, i), (lambda: _sweep_job(model, inp, v))
+
+    def _sync_sweep_state(self) -> None:
+        """Start a new sweep (empty, progress 0) when the inputs it depends on changed."""
+        inp = self._target
+        if inp is None or not self.run_sweep or not inp.has_element:
+            return
+        skey = inp.key("sweep")
+        if self._sweep_key != skey:
+            self._sweep_key = skey
+            self._sweep_speeds = sweep_speeds(self.info.speed_range_m_s, inp.sweep_points)
+            self._sweep_points = []
+            self._sweep_published = time.monotonic()
+            self.recomputations["sweep"] += 1
+            self.param.update(sweep=[], sweep_done=0, sweep_total=len(self._sweep_speeds))
+
+    def _current_key(self, job: str, key) -> bool:
+        if self._target is None:
+            return False
+        if job == "sweep":
+            return key[0] == self._target.key("sweep") == self._sweep_key and key[1] == len(self._sweep_points)
+        return key == self._target.key(job)
+
+    def _finish(self, job: str, key, ok: bool, value) -> None:
+        """Apply a job's result if its inputs are still current (else drop it: superseded)."""
+        if not self._current_key(job, key):
+            return
+        with self._batch():
+            self._apply(job, key, ok, value)
+
+    def _apply(self, job: str, key, ok: bool, value) -> None:
+        if job == "sweep":
+            if not ok:
+                value = SweepPoint(float(self._sweep_speeds[key[1]]), "error", float("nan"), float("nan"), None)
+            self._sweep_points.append(value)
+            n = len(self._sweep_points)
+            now = time.monotonic()
+            if n == len(self._sweep_speeds) or now - self._sweep_published >= self.sweep_publish_s:
+                self._sweep_published = now
+                self.param.update(sweep=list(self._sweep_points), sweep_done=n)
+            else:
+                self.sweep_done = n
+            return
+        self._done[job] = key
+        self.recomputations[job] += 1
+        if not ok:
+            self.error = _message(job, value) + " — showing the last good result"
+            return
+        if job == "lco":
+            self.lco = value
+        elif job == "flutter":
+            self.param.update(flutter_nominal=value[0], flutter_free=value[1])
+        elif job == "df":
+            self._df_ref = value
+            self._publish_df(force=True)
+
+    def _publish_df(self, force: bool = False) -> None:
+        """Publish the describing-function curve scaled to the current freeplay."""
+        ref, inp = self._df_ref, self._target
+        if ref is None or inp is None or ref.element != inp.element:
+            return
+        if self._done["df"] != inp.key("df"):
+            return
+        d0 = inp.element_freeplay_rad
+        cur = self.df_curve
+        if force or cur is None or cur.freeplay_rad != d0 or cur.element != ref.element:
+            self.df_curve = scale_df_curve(ref, d0)
+
+    def _run_inline(self, jobs=JOBS) -> None:
+        while (step := self._next_step(jobs)) is not None:
+            job, key, fn = step
+            t0 = time.perf_counter()
+            ok, value = _capture(fn)()
+            t1 = time.perf_counter()
+            self._finish(job, key, ok, value)
+            self._record(job, t1 - t0, time.perf_counter() - t1)
+
+    def _record(self, job: str, compute_s: float, publish_s: float) -> None:
+        """Keep the last timings (``self.timings``: (job, compute [s], publish [s]))."""
+        self.timings.append((job, compute_s, publish_s))
+        if _TIMING_LOG:
+            print(f"freeplay_app timing: {job} computed in {compute_s:.3f} s, published in {publish_s:.3f} s",
+                  file=sys.stderr, flush=True)
+
+    def _set_busy(self, job: str, on: bool) -> None:
+        if on:
+            self._busy.add(job)
+        else:
+            self._busy.discard(job)
+        if sorted(self._busy) != self.busy:
+            self.busy = sorted(self._busy)
+
+    async def _worker(self) -> None:
+        """Background loop: run the most urgent out-of-date job until none is left."""
+        if self._worker_active:
+            return
+        self._worker_active = True
+        loop = asyncio.get_running_loop()
+        try:
+            if self.debounce_s:
+                await asyncio.sleep(self.debounce_s)
+            while not self._deferred and (step := self._next_step()) is not None:
+                job, key, fn = step
+                timer = loop.call_later(self.loading_delay_s, self._set_busy, job, True)
+                t0 = time.perf_counter()
+                try:
+                    ok, value = await loop.run_in_executor(_executor(), _capture(fn))
+                finally:
+                    timer.cancel()
+                    self._set_busy(job, False)
+                t1 = time.perf_counter()
+                self._finish(job, key, ok, value)
+                self._record(job, t1 - t0, time.perf_counter() - t1)
+        finally:
+            self._worker_active = False
+            self._busy.clear()
+            if self.busy:
+                self.busy = []
+
+    # ------------------------------------------------------------ presentation helpers
+    @property
+    def pending(self) -> bool:
+        """True while some result is out of date."""
+        return self._worker_active or (self._target is not None and self._next_step() is not None)
+
+    def card(self) -> dict:
+        """The results card as display strings (see :func:`result_card`)."""
+        return result_card(self.lco, self.flutter_nominal)
+
+
+# ---------------------------------------------------------------- results card
+STATUS_LABELS = {"lco-periodic": "LCO (periodic)", "lco-nonperiodic": "LCO (non-periodic)",
+                 "decays": "decays", "diverges": "diverges"}
+
+
+def result_card(lco: LcoStudy | None, flutter: FlutterStudy | None = None) -> dict:
+    """Display strings of a run: status, amplitude, frequency, RMS acceleration, allowable freeplay.
+
+    Returns
+    -------
+    dict
+        ``status`` (LCO / decays / diverges), ``status_key``, ``explanation``,
+        ``amplitude_deg``, ``frequency_hz``, ``acceleration_rms_g``,
+        ``allowable_freeplay_deg`` (by the 0.12 g RMS criterion), ``run_time``,
+        ``flutter_speed`` — all strings with units.
+    """
+    if lco is None:
+        return {"status": "—", "status_key": "", "explanation": "no result yet", "amplitude_deg": "—",
+                "frequency_hz": "—", "acceleration_rms_g": "—", "allowable_freeplay_deg": "—", "run_time": "—",
+                "flutter_speed": "—", "speed": "—", "freeplay_deg": "—"}
+    m = lco.metrics
+    vf = flutter.flutter.speed_m_s if (flutter is not None and flutter.flutter is not None) else None
+    if m.status == "diverges":
+        if vf is not None and lco.speed_m_s >= vf - 1e-9:
+            why = f"flutters at nominal stiffness: flutter speed {vf:.1f} m/s"
+        else:
+            t = f" at t = {m.diverged_at_s:.2f} s" if m.diverged_at_s is not None else ""
+            why = f"diverged{t}: the hinge rotation exceeded the divergence bound"
+    elif m.status == "decays":
+        why = "decays: the motion settles inside the free band (no LCO at this point)"
+    else:
+        why = f"{STATUS_LABELS[m.status]} over the converged window {m.window_start_s:.2f}-{m.window_end_s:.2f} s"
+    lco_like = m.is_lco
+    allow = lco.allowable_freeplay_rad
+    if not lco.model.meta.get("acceleration_criterion", True):
+        allow_s = "n/a (no pilot-seat criterion for this model)"
+    elif allow is None:
+        allow_s = "—"
+    elif math.isinf(allow):
+        allow_s = "∞ (decays)"
+    else:
+        allow_s = f"{np.rad2deg(allow):.3f} deg"
+    acc = m.acceleration_rms_g
+    return {
+        "status": STATUS_LABELS.get(m.status, m.status).split(" (")[0] if lco_like else STATUS_LABELS[m.status],
+        "status_key": m.status,
+        "explanation": why,
+        "amplitude_deg": f"{np.rad2deg(m.amplitude_rad):.3f} deg" if m.status != "diverges" else "—",
+        "frequency_hz": f"{m.frequency_hz:.3f} Hz" if (lco_like and math.isfinite(m.frequency_hz)) else "—",
+        "acceleration_rms_g": (f"{acc:.4f} g (limit {lco.acceleration_limit_g:g} g)" if acc is not None else "—"),
+        "allowable_freeplay_deg": allow_s,
+        "run_time": f"{1e3 * lco.run_time_s:.0f} ms",
+        "flutter_speed": f"{vf:.1f} m/s" if vf is not None else "none in range",
+        "speed": f"{lco.speed_m_s:.3f} m/s",
+        "freeplay_deg": ", ".join(f"{k} ±{np.rad2deg(v):.3f}" for k, v in lco.freeplay_rad.items()) + " deg",
+    }
+
