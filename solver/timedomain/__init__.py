@@ -40,7 +40,7 @@ class Disturbance:
     kind ``"hinge"``: initial hinge rotation ``amplitude`` [rad] of ``element``
         (default the first), realised as the minimum-norm modal displacement.
     kind ``"modal"``: initial displacement ``amplitude`` [modal unit] of mode
-        ``mode`` (index or name).
+        ``mode`` (index or name, or a tuple of them: each gets ``amplitude``).
     kind ``"pulse"``: a pilot input — one sine cycle of hinge moment
         K·``amplitude``·sin(2πt/``duration_s``) on ``element`` for
         ``duration_s`` seconds, K its nominal stiffness (the moment that would
@@ -50,7 +50,7 @@ class Disturbance:
     kind: str = "hinge"
     amplitude: float = 0.1
     element: str | None = None
-    mode: int | str = 0
+    mode: int | str | tuple = 0
     duration_s: float = 0.1
 
     def __post_init__(self):
@@ -125,10 +125,16 @@ def _initial_state(ss: StateSpace, dist: Disturbance) -> tuple[np.ndarray, objec
     x0 = np.zeros(ss.n_states)
     force = None
     if dist.kind == "modal":
-        j = model.mode_names.index(dist.mode) if isinstance(dist.mode, str) else int(dist.mode)
-        if not 0 <= j < n:
-            raise ValueError(f"disturbance mode must be in 0..{n - 1} or a mode name, got {dist.mode!r}")
-        x0[j] = dist.amplitude
+        for mode in (dist.mode if isinstance(dist.mode, (tuple, list)) else (dist.mode,)):
+            if isinstance(mode, str):
+                if mode not in model.mode_names:
+                    raise ValueError(f"disturbance mode {mode!r} is not a mode of this model")
+                j = model.mode_names.index(mode)
+            else:
+                j = int(mode)
+            if not 0 <= j < n:
+                raise ValueError(f"disturbance mode must be in 0..{n - 1} or a mode name, got {mode!r}")
+            x0[j] = dist.amplitude
         return x0, None
     if not model.elements:
         raise ValueError(f"disturbance kind {dist.kind!r} needs a nonlinear element; this model has none")
