@@ -193,8 +193,8 @@ def write_report(out: str = "docs/vla_model.md") -> None:
     w("\nSame kinds in the same order up to mode 15 (all within ±15 % of the thesis value of the same kind). "
       "Differences: our elevator rotation (51.3 Hz) comes before our wing second bending (53.6 Hz), the "
       "thesis has them the other way round; the thesis's mode 17 (rudder rotation + rudder bending + HT "
-      "in-plane, 50.35 Hz) has no counterpart in a stick model whose rudder is torsionally stiff (our second "
-      "rudder mode is above the cut-off); our HT bending modes do not carry aileron rotation because our "
+      "in-plane, 50.35 Hz) has no counterpart below our cut-off (our rudder is a "
+      "torsionally stiff beam on three rigid hinges); our HT bending modes do not carry aileron rotation because our "
       "ailerons' rotation modes are 3 Hz away. Above the cut-off "
       f"({sa.meta['cutoff_hz']:g} Hz, the thesis's was 54 Hz) come the wing torsion modes (≈ 61 Hz) and "
       "the fuselage bending (≈ 70 Hz).\n")

@@ -98,9 +98,11 @@ def test_rbe2_transfers_moment_and_hinge_frees_one_rotation():
     fe.add_rbe2(4, [100])
     side = np.cross(ORIENT, AXIS)
     F = 10.0
-    u = tip_displacement(fe, 100, np.r_[F * AXIS, 0, 0, 0])  # axial force with 0.5 m offset: moment 5 N·m
-    tip = (fe.assemble().T @ static_solve(fe.assemble().K, fe.assemble().T.T @ np.eye(fe.n_dof)[:, fe.dofs(100)[:3]] @ (F * AXIS)))
-    rot = tip[fe.dofs(4)[3:]] @ side
+    asm = fe.assemble()
+    f = np.zeros(fe.n_dof)
+    f[fe.dofs(100)[:3]] = F * AXIS            # axial force with a 0.5 m offset: tip moment 5 N·m
+    u = asm.T @ static_solve(asm.K, asm.T.T @ f)
+    rot = u[fe.dofs(4)[3:]] @ side
     assert abs(rot) == pytest.approx(F * 0.5 * L / (E * I_OUT), rel=1e-9)
     # a second beam hinged at the tip about the beam axis: one extra zero-stiffness DOF
     fe2 = cantilever(4, rho=RHO)
