@@ -11,6 +11,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 
 import numpy as np
@@ -190,6 +191,72 @@ def cmd_sweep(args):
     _print(doc, args.json, human)
 
 
+def _flight_points(model, args):
+    """Points for limit sweeps: --speeds (at --density/--mach), else model.meta["flight_points"]."""
+    from solver.limits import FlightPoint
+    if args.speeds is not None:
+        rho = args.density if args.density is not None else model.meta.get("density_kg_m3")
+        if rho is None:
+            raise ValueError("--density is required with --speeds for this model")
+        return [FlightPoint(float(v), float(rho), _mach(model, args), f"{v:g} m/s") for v in args.speeds]
+    pts = model.meta.get("flight_points")
+    if not pts:
+        raise ValueError("this model defines no flight points; give --speeds (m/s)")
+    return [FlightPoint(p["speed_m_s"], p["density_kg_m3"], p.get("mach"), p.get("label", "")) for p in pts]
+
+
+def cmd_limits(args):
+    import models
+    from solver.limits import combined_limit, surface_limit
+    m = models.build(args.model)
+    names = [e.name for e in m.elements] if not args.surfaces else args.surfaces.split(",")
+    points = _flight_points(m, args)
+    bar = None
+    if sys.stderr.isatty() and not args.json:
+        def bar(done, total):
+            sys.stderr.write(f"\r  {done}/{total} runs")
+            sys.stderr.flush()
+    limits = {}
+    rows = []
+    for name in names:
+        if name not in [e.name for e in m.elements]:
+            raise ValueError(f"--surfaces: {name!r} is not a surface of {m.name}; "
+                             f"available: {[e.name for e in m.elements]}")
+        lim = surface_limit(m, name, points, freeplay_rad=math.radians(args.freeplay_deg),
+                            disturbance=_disturbance(args), duration_s=args.duration, workers=args.workers,
+                            progress=bar)
+        limits[name] = lim
+        s = lim.summary()
+        c = s["critical_point"] or {}
+        rows.append({"surface": name, "allowable_freeplay_deg": s["allowable_freeplay_deg"],
+                     "mach": c.get("mach"), "speed_m_s": c.get("speed_m_s"), "density_kg_m3": c.get("density_kg_m3"),
+                     "label": c.get("label"), "seat_accel_rms_g": s["seat_accel_rms_g"], "points": s["points"]})
+    doc = {"model": m.name, "criterion_g": 0.12, "surfaces": rows}
+    if args.combined:
+        with_lco = {k: v for k, v in limits.items() if v.allowable_rad is not None}
+        if len(with_lco) >= 1:
+            tight = min(with_lco, key=lambda k: with_lco[k].allowable_rad)
+            pt = with_lco[tight].critical.point
+            doc["combined"] = {meth: combined_limit(m, {k: v.allowable_rad for k, v in with_lco.items()}, pt,
+                                                    method=meth, disturbance=_disturbance(args),
+                                                    duration_s=args.duration).summary()
+                               for meth in ("fixed-tightest", "uniform")}
+        else:
+            doc["combined"] = None
+    if bar:
+        sys.stderr.write("\n")
+
+    def human(d):
+        print(f"{d['model']}: allowable freeplay by RMS acceleration <= 0.12 g")
+        for r in d["surfaces"]:
+            a = r["allowable_freeplay_deg"]
+            print(f"  {r['surface']:16s} " + ("no LCO at these points" if a is None else
+                                               f"±{a:.3f} deg at {r['label'] or r['speed_m_s']}"))
+        for meth, c in (d.get("combined") or {}).items():
+            print(f"  combined ({meth}): " + ", ".join(f"{k} ±{v:.3f} deg" for k, v in c["freeplay_deg"].items()))
+    _print(doc, args.json, human)
+
+
 def cmd_validate(args):
     from freeplay_app.validation import markdown, run_rows
     rows = run_rows(args.only)
@@ -280,6 +347,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--no-cache", action="store_true", help="rebuild, ignoring the on-disk cache")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.set_defaults(func=cmd_model)
+
+    sp = sub.add_parser("limits", help="allowable freeplay per surface (and combined) over flight points")
+    common(sp)
+    sp.add_argument("--speeds", type=_speeds, default=None,
+                    help="airspeeds [m/s] at --density/--mach (default: the model's flight points)")
+    run_opts(sp)
+    sp.add_argument("--freeplay-deg", type=_finite("--freeplay-deg"), default=1.0,
+                    help="freeplay of the limit runs [deg] (the result scales with it; default 1)")
+    sp.add_argument("--surfaces", default=None, help="comma-separated surfaces (default: all)")
+    sp.add_argument("--combined", action="store_true", help="also the combined limits (all surfaces at once)")
+    sp.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local processes for the runs")
+    sp.set_defaults(func=cmd_limits)
 
     sp = sub.add_parser("validate", help="validation rows against published references")
     sp.add_argument("--only", help="one row name")

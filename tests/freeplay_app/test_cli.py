@@ -76,3 +76,14 @@ def test_agard_flutter_and_lco():
     assert d["status"].startswith("lco") and d["allowable_freeplay_deg"] is None and d["mach"] == 0.678
     bad = run("lco", "--model", "agard", "--mach", "0.7", "--speed", "260")
     assert bad.returncode == 2 and "mach" in bad.stderr
+
+
+def test_limits_json():
+    d = json.loads(run("limits", "--model", "airfoil", "--speeds", "12,17.447", "--combined", "--workers", "2",
+                       "--json").stdout)
+    (s,) = d["surfaces"]
+    assert s["surface"] == "flap" and s["allowable_freeplay_deg"] > 0 and len(s["points"]) == 2
+    assert min(p["allowable_freeplay_deg"] for p in s["points"]) == pytest.approx(s["allowable_freeplay_deg"])
+    assert set(d["combined"]) == {"fixed-tightest", "uniform"}
+    bad = run("limits", "--model", "airfoil", "--speeds", "12", "--surfaces", "rudder")
+    assert bad.returncode == 2 and "rudder" in bad.stderr
