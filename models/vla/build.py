@@ -247,9 +247,19 @@ def _planforms(vf: VlaFe) -> dict:
 
 
 # ---------------------------------------------------------------------- cache
+def _source_digest() -> str:
+    """Hash of the source of models/vla and models/fem: any code change invalidates the cache
+    (CODE_VERSION alone was forgotten once, and a stale cache lost the control-surface beam lines)."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for f in sorted(list(here.glob("*.py")) + list((here.parent / "fem").glob("*.py"))):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
 def _key(params: VlaParameters, variant: str, n_modes: int, areas: dict) -> str:
-    doc = json.dumps({"p": params.as_dict(), "v": variant, "n": n_modes, "a": areas, "code": CODE_VERSION},
-                     sort_keys=True, default=float)
+    doc = json.dumps({"p": params.as_dict(), "v": variant, "n": n_modes, "a": areas, "code": CODE_VERSION,
+                      "src": _source_digest()}, sort_keys=True, default=float)
     return hashlib.sha256(doc.encode()).hexdigest()[:20]
 
 
