@@ -13,6 +13,7 @@ result updates the data of the existing Bokeh figures in place.
 from __future__ import annotations
 
 import html
+import inspect
 import io
 import json
 import logging
@@ -22,6 +23,7 @@ import numpy as np
 import panel as pn
 import param
 from bokeh.models import Span
+from panel.io.state import set_curdoc
 
 from . import export, plots
 from .study import ELEMENT_KINDS, INPUT_PARAMETERS, SURFACE_ALL, Study, result_card
@@ -93,9 +95,8 @@ class StudyApp(pn.viewable.Viewer):
 
     def __init__(self, study: Study | None = None, sync_url: bool = True, **params):
         if study is None:
-            study = Study(dispatch=pn.state.execute, defer=True, batch=_batch)
+            study = Study(dispatch=_session_dispatcher(pn.state.curdoc), defer=True, batch=_batch)
         super().__init__(study=study, **params)
-        self._structure = None
         self._build_widgets()
         self._build_outputs()
         self._build_plots()
@@ -113,6 +114,7 @@ class StudyApp(pn.viewable.Viewer):
         self._on_sweep()
         self._update_headers()
         self._update_card()
+        self._update_filenames()
         self._location = None
         if sync_url and pn.state.location is not None and pn.state.curdoc is not None \
                 and pn.state.curdoc.session_context is not None:
@@ -145,14 +147,14 @@ class StudyApp(pn.viewable.Viewer):
         self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
 
         self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
-                                      label="Time histories (CSV)", button_type="primary", button_style="outline",
+                                      label="Time histories (CSV)", color="primary", variant="outline",
                                       sizing_mode="stretch_width")
         self.dl_summary = W.FileDownload(callback=self._csv_summary, filename="summary.csv",
-                                         label="Summary (CSV)", button_type="primary", button_style="outline",
+                                         label="Summary (CSV)", color="primary", variant="outline",
                                          sizing_mode="stretch_width")
         self.dl_html = W.FileDownload(callback=self._html_plots, filename="plots.html",
-                                      label="Plots (standalone HTML)", button_type="primary",
-                                      button_style="outline", sizing_mode="stretch_width")
+                                      label="Plots (standalone HTML)", color="primary",
+                                      variant="outline", sizing_mode="stretch_width")
         md = dict(styles={"font-size": "0.85em", "color": "#666"}, margin=(0, 10))
         self.sidebar = pn.Column(
             "### Case", self.w_model, self.w_surface, self.w_freeplay, self.surface_freeplays,
@@ -181,54 +183,64 @@ class StudyApp(pn.viewable.Viewer):
                                           css_classes=["fp-progress-text"])
 
     # ------------------------------------------------------------ plots
-    def _structure_key(self, lco=None):
-        s = self.study
-        lco = lco if lco is not None else s.lco
-        n_acc = len(lco.acceleration_outputs) if lco is not None else 0
-        els = tuple(lco.result.element_names) if lco is not None else ()
-        return (s.model, s.element_kind, s.surface, els, n_acc)
+    def _shown_elements(self, lco):
+        """Elements whose hinge rotation is drawn: the studied surface, or all of them."""
+        if lco is None:
+            return None
+        return list(lco.result.element_names) if self.study.surface == SURFACE_ALL else [lco.element]
+
+    def _run_key(self, lco):
+        """What fixes the layout of the run plots (number of curves); None: keep the current one."""
+        if lco is None:
+            return None
+        return (len(self._shown_elements(lco)), len(lco.acceleration_outputs))
+
+    def _flutter_key(self):
+        f = self.study.flutter_nominal
+        return None if f is None else len(f.pk.mode_labels)
 
     def _build_plots(self) -> None:
+        """Create the pipes and every plot pane (once per session)."""
         s = self.study
-        self._structure = self._structure_key()
         self.lco_pipe = hv.streams.Pipe(data=s.lco, rename={"data": "lco"})
         self.flutter_pipe = hv.streams.Pipe(data=(s.flutter_nominal, s.flutter_free), rename={"data": "flutter"})
         self.df_pipe = hv.streams.Pipe(data=s.df_curve, rename={"data": "df"})
         self.sweep_pipe = hv.streams.Pipe(data=list(s.sweep), rename={"data": "sweep"})
-        elements = None if s.surface == SURFACE_ALL else [s.surface]
-
-        def dmap(fn, *streams):
-            return hv.DynamicMap(fn, streams=list(streams))
-
-        time_obj = (dmap(lambda lco: plots.hinge_plot(lco, elements), self.lco_pipe)
-                    + dmap(plots.acceleration_plot, self.lco_pipe)).cols(1).opts(shared_axes=True)
-        phase_obj = (dmap(plots.hinge_phase_plot, self.lco_pipe)
-                     + dmap(plots.acceleration_phase_plot, self.lco_pipe)).cols(2).opts(shared_axes=False)
-        current = dmap(plots.current_point_plot, self.lco_pipe)
+        current = _dmap(plots.current_point_plot, self.lco_pipe)
         # the layers that follow the current run are separate DynamicMaps, so that a new run
         # redraws only them (and not the describing-function or p-k curves)
-        df_obj = (dmap(lambda df, sweep, flutter: plots.df_background(df, sweep, flutter[0]).opts(*plots.df_options()),
-                       self.df_pipe, self.sweep_pipe, self.flutter_pipe) * current).opts(plots.df_options()[-1])
+        df_obj = (_dmap(lambda df, sweep, flutter: plots.df_background(df, sweep, flutter[0]).opts(*plots.df_options()),
+                        self.df_pipe, self.sweep_pipe, self.flutter_pipe) * current).opts(plots.df_options()[-1])
+        kw = dict(sizing_mode="stretch_width", linked_axes=False)
+        self.time_pane = pn.pane.HoloViews(None, css_classes=["fp-time"], min_height=540, **kw)
+        self.phase_pane = pn.pane.HoloViews(None, css_classes=["fp-phase"], min_height=280, **kw)
+        self.df_pane = pn.pane.HoloViews(df_obj, css_classes=["fp-df"], min_height=340, **kw)
+        self.flutter_pane = pn.pane.HoloViews(None, css_classes=["fp-flutter"], min_height=540, **kw)
+        self._build_run_plots()
+        self._build_flutter_plots()
 
+    def _build_run_plots(self) -> None:
+        """(Re)build the time-history and phase-portrait panes for the current number of curves."""
+        self._run_layout = self._run_key(self.study.lco)
+        shown = self._shown_elements
+        time_obj = (_dmap(lambda lco: plots.hinge_plot(lco, shown(lco)), self.lco_pipe)
+                    + _dmap(plots.acceleration_plot, self.lco_pipe)).cols(1).opts(shared_axes=True)
+        phase_obj = (_dmap(plots.hinge_phase_plot, self.lco_pipe)
+                     + _dmap(plots.acceleration_phase_plot, self.lco_pipe)).cols(2).opts(shared_axes=False)
+        self.time_pane.object = time_obj
+        self.phase_pane.object = phase_obj
+
+    def _build_flutter_plots(self) -> None:
+        """(Re)build the V-g / V-f pane for the current number of modes."""
+        self._flutter_layout = self._flutter_key()
         # the current airspeed on V-g and V-f is a Bokeh Span moved directly (see _move_speed_markers):
         # redrawing the p-k overlays through HoloViews for every run costs ~0.1 s
         self._spans = {}
-        vg = dmap(lambda flutter: plots.vg_background(*flutter).opts(
+        vg = _dmap(lambda flutter: plots.vg_background(*flutter).opts(
             *plots.flutter_options("g"), hv.opts.Overlay(hooks=[self._span_hook("g")])), self.flutter_pipe)
-        vf = dmap(lambda flutter: plots.vf_background(*flutter).opts(
+        vf = _dmap(lambda flutter: plots.vf_background(*flutter).opts(
             *plots.flutter_options("f"), hv.opts.Overlay(hooks=[self._span_hook("f")])), self.flutter_pipe)
-        fl_obj = (vg + vf).cols(1).opts(shared_axes=True)
-        if not hasattr(self, "time_pane"):
-            kw = dict(sizing_mode="stretch_width", linked_axes=False)
-            self.time_pane = pn.pane.HoloViews(time_obj, css_classes=["fp-time"], min_height=540, **kw)
-            self.phase_pane = pn.pane.HoloViews(phase_obj, css_classes=["fp-phase"], min_height=280, **kw)
-            self.df_pane = pn.pane.HoloViews(df_obj, css_classes=["fp-df"], min_height=340, **kw)
-            self.flutter_pane = pn.pane.HoloViews(fl_obj, css_classes=["fp-flutter"], min_height=540, **kw)
-        else:
-            self.time_pane.object = time_obj
-            self.phase_pane.object = phase_obj
-            self.df_pane.object = df_obj
-            self.flutter_pane.object = fl_obj
+        self.flutter_pane.object = (vg + vf).cols(1).opts(shared_axes=True)
 
     def _span_hook(self, key):
         def hook(plot, element):
@@ -249,20 +261,26 @@ class StudyApp(pn.viewable.Viewer):
     # ------------------------------------------------------------ reactions
     def _on_lco(self, *_):
         lco = self.study.lco
-        if self._structure_key(lco) != self._structure:
-            self._build_plots()
-        else:
-            self.lco_pipe.send(lco)
+        key = self._run_key(lco)
+        self.lco_pipe.send(lco)
+        if key is not None and key != self._run_layout:
+            self._build_run_plots()
         self._move_speed_markers(_speed(lco))
         self._update_card()
+        self._update_filenames()
+
+    def _update_filenames(self):
+        lco = self.study.lco
         self.dl_time.filename = export.export_filename(lco, "time", "csv")
         self.dl_summary.filename = export.export_filename(lco, "summary", "csv")
         self.dl_html.filename = export.export_filename(lco, "plots", "html")
 
     def _on_flutter(self, *_):
         s = self.study
-        if self._structure_key() != self._structure:
-            self._build_plots()
+        key = self._flutter_key()
+        if key is not None and key != self._flutter_layout:
+            self.flutter_pipe.data = (s.flutter_nominal, s.flutter_free)
+            self._build_flutter_plots()
         else:
             self.flutter_pipe.send((s.flutter_nominal, s.flutter_free))
         self._update_headers()
@@ -303,10 +321,11 @@ class StudyApp(pn.viewable.Viewer):
 
     def _on_busy(self, *_):
         busy = set(self.study.busy)
-        self.time_pane.loading = "lco" in busy
-        self.phase_pane.loading = "lco" in busy
-        self.flutter_pane.loading = "flutter" in busy
-        self.df_pane.loading = "df" in busy
+        model = "model" in busy              # a model being built: everything will change
+        self.time_pane.loading = model or "lco" in busy
+        self.phase_pane.loading = model or "lco" in busy
+        self.flutter_pane.loading = model or "flutter" in busy
+        self.df_pane.loading = model or "df" in busy
 
     def _on_info(self, *_):
         s = self.study
@@ -323,7 +342,8 @@ class StudyApp(pn.viewable.Viewer):
         self.surface_freeplays.visible = all_surfaces
         if all_surfaces and len(self.surface_freeplays) != len(info.element_names):
             self._build_surface_freeplays()
-        self.w_kind.disabled_options = [k for k in ELEMENT_KINDS if k not in info.kinds_available]
+        missing = [k for k in ELEMENT_KINDS if k not in info.kinds_available]
+        self.w_kind.disabled_options = missing if len(missing) < len(ELEMENT_KINDS) else []
         self.kind_note.object = info.kind_note
         self.kind_note.visible = bool(info.kind_note)
         kind = s.disturbance_kind
@@ -407,11 +427,8 @@ class StudyApp(pn.viewable.Viewer):
         top = pn.Row(pn.Column("### Results", self.card, width=380), pn.Column("### Time histories",
                      self.time_pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")
         return pn.Column(intro, self.alert, self.note, top, "### Phase portraits (converged window)", self.phase_pane,
-                         pn.Row(pn.Column(self.df_header, self.progress_text,
-                                          self.progress, self.df_pane, sizing_mode="stretch_width"),
-                                pn.Column(self.flutter_header, self.flutter_pane, sizing_mode="stretch_width"),
-                                sizing_mode="stretch_width"),
-                         sizing_mode="stretch_width")
+                         self.df_header, self.progress_text, self.progress, self.df_pane,
+                         self.flutter_header, self.flutter_pane, sizing_mode="stretch_width")
 
     def template(self) -> pn.template.BaseTemplate:
         """The full page (sidebar + main area) as a Panel template."""
@@ -437,6 +454,24 @@ def _number(parameter, css: str) -> pn.Row:
     row = pn.Row(slider, box, sizing_mode="stretch_width")
     row.slider, row.box = slider, box
     return row
+
+
+def _dmap(fn, *streams) -> hv.DynamicMap:
+    return hv.DynamicMap(fn, streams=list(streams))
+
+
+def _session_dispatcher(doc):
+    """``dispatch`` for a session's study: coroutine functions via ``pn.state.execute`` (background
+    work), plain functions as document-locked next-tick callbacks of the session's document."""
+    def dispatch(fn):
+        if inspect.iscoroutinefunction(fn) or doc is None or doc.session_context is None:
+            return pn.state.execute(fn)
+
+        def locked():
+            with set_curdoc(doc):
+                fn()
+        doc.add_next_tick_callback(locked)
+    return dispatch
 
 
 def _batch():

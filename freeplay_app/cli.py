@@ -87,12 +87,74 @@ def _print(doc, as_json, human):
         human(doc)
 
 
+def _matched_flutter_cmd(args, m):
+    """``flutter --altitude-ft``: the matched point (Mach, altitude) of an aircraft model."""
+    from models.aero.flutter_map import matched_flutter
+    from models.aero.vla_model import surface_factors
+    from solver.atmosphere import ft_to_m
+    if args.mach is None:
+        raise ValueError("--mach is required with --altitude-ft (matched point)")
+    if args.density is not None:
+        raise ValueError("--density cannot be combined with --altitude-ft (the density comes from the atmosphere)")
+    if m.gaf.mach.size < 2 and "envelope" not in m.meta:
+        raise ValueError(f"--altitude-ft needs an aircraft model with an envelope (vla-bush, vla-actuator), "
+                         f"got {m.name!r}")
+    from solver.atmosphere import matched_point_ft
+    matched_point_ft(args.mach, args.altitude_ft)        # altitude range check, in ft
+    r = matched_flutter(m, args.mach, float(ft_to_m(args.altitude_ft)),
+                        surface_factors(args.surface, args.hinge_stiffness_factor))
+    doc = {"model": m.name, "surface": args.surface or "all", **r.summary()}
+
+    def human(d):
+        print(f"{m.name} at Mach {d['mach']:g}, {args.altitude_ft:g} ft: V = {d['matched_speed_m_s']:.2f} m/s, "
+              f"rho = {d['density_kg_m3']:.4f} kg/m^3 (GAF Mach {d['gaf_mach']:g}); "
+              f"{d['surface']} hinge stiffness x{args.hinge_stiffness_factor:g}")
+        if d["flutter_speed_m_s"] is None:
+            print("  no flutter up to 2 x the matched speed")
+        else:
+            print(f"  flutter at {d['flutter_speed_m_s']:.2f} m/s, {d['flutter_frequency_hz'] or float('nan'):.3f} Hz "
+                  f"({(d['flutter_mechanism'] or {}).get('mode', '')}); margin {100 * d['margin']:+.1f} %")
+        print("  matched speed is " + ("BEYOND" if d["beyond_flutter_speed"] else "below") + " the flutter speed")
+        for w in d["warnings"]:
+            print(f"  warning: {w}")
+    _print(doc, args.json, human)
+
+
+def cmd_envelope_map(args):
+    import models
+    from models.aero.flutter_map import envelope_map, envelope_points
+    m = models.build(args.model)
+    pts = envelope_points(altitude_step_ft=args.altitude_step_ft)
+    doc = envelope_map(m, None if args.surface == "all" else args.surface, args.hinge_stiffness_factor, points=pts)
+
+    def human(d):
+        print(f"{d['model']}: {d['surface']} hinge stiffness x{d['hinge_stiffness_factor']:g}; "
+              f"X = flutters at the matched point, . = flutter-free (margin V_f/V - 1)")
+        for p in d["points"]:
+            mg = "> +100 %" if p["margin"] is None else f"{100 * p['margin']:+.1f} %"
+            print(f"  M {p['mach']:.2f} {p['altitude_ft']:7.0f} ft  {'X' if p['flutters'] else '.'}  {mg:>9s}"
+                  + (f"  {p['flutter_frequency_hz']:.2f} Hz {p['mode']}" if p["mode"] else ""))
+        for w in d["warnings"]:
+            print(f"  warning: {w}")
+    _print(doc, args.json, human)
+
+
 def cmd_flutter(args):
     import models
     from solver.study import flutter_analysis
     m = models.build(args.model)
+    if args.altitude_ft is not None:
+        return _matched_flutter_cmd(args, m)
+    if args.surface is not None:
+        from models.aero.vla_model import SURFACE_ELEMENTS, surface_factors
+        names = {e.name for e in m.elements}
+        if args.surface != "all" and not set(SURFACE_ELEMENTS.get(args.surface, ("?",))) <= names:
+            raise ValueError(f"--surface {args.surface!r} is not a surface of {m.name} (elements {sorted(names)})")
+        factor_arg = surface_factors(args.surface, args.hinge_stiffness_factor)
+    else:
+        factor_arg = args.hinge_stiffness_factor
     st = flutter_analysis(m, args.speeds, density_kg_m3=args.density, mach=_mach(m, args),
-                          hinge_stiffness_factor=args.hinge_stiffness_factor)
+                          hinge_stiffness_factor=factor_arg)
     doc = st.summary()
     doc["model"] = m.name
 
@@ -319,7 +381,25 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("flutter", help="p-k flutter (V-g, V-f)")
     common(sp, speeds=np.arange(1.0, 35.0, 0.25))
     sp.add_argument("--hinge-stiffness-factor", type=_finite("--hinge-stiffness-factor"), default=1.0)
+    sp.add_argument("--altitude-ft", type=_finite("--altitude-ft"), default=None,
+                    help="matched point at --mach and this altitude [ft] (aircraft models; density from the "
+                         "US 1976 atmosphere, speeds 0.25-2 x the matched speed, --speeds ignored)")
+    sp.add_argument("--surface", default=None,
+                    choices=["all", "aileron", "aileron_left", "aileron_right", "elevator", "rudder"],
+                    help="apply --hinge-stiffness-factor to this control surface only (aircraft models)")
     sp.set_defaults(func=cmd_flutter)
+
+    sp = sub.add_parser("envelope-map", help="flutter map of the flight envelope (aircraft models)")
+    sp.add_argument("--model", default="vla-bush", choices=["vla-bush", "vla-actuator"])
+    sp.add_argument("--surface", default="all", choices=["all", "aileron", "aileron_left", "aileron_right",
+                                                         "elevator", "rudder"])
+    sp.add_argument("--hinge-stiffness-factor", type=_finite("--hinge-stiffness-factor"), default=0.0,
+                    help="factor on the surface's hinge stiffness (default 0: free surface; 1 with --surface all: "
+                         "the nominal aircraft)")
+    sp.add_argument("--altitude-step-ft", type=_finite("--altitude-step-ft"), default=2500.0,
+                    help="altitude step of the grid [ft] (Mach 0.3-0.9 step 0.1)")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.set_defaults(func=cmd_envelope_map)
 
     sp = sub.add_parser("lco", help="one time-domain freeplay run")
     common(sp, speed=True, freeplay=True)

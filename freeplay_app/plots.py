@@ -27,7 +27,7 @@ __all__ = ["TIME", "HINGE", "HINGE_RATE", "ACCEL", "JERK", "SPEED", "AMPLITUDE",
            "df_branches", "df_curve_plot", "sweep_plot", "current_point_plot", "flutter_speed_marker",
            "vg_plot", "vf_plot", "speed_marker", "df_background", "df_options", "vg_background",
            "vf_background", "flutter_options", "flutter_speeds_text", "time_layout", "phase_layout", "df_overlay",
-           "flutter_layout", "study_layout", "acceleration_label", "COLORS"]
+           "flutter_layout", "study_layout", "acceleration_label", "COLORS", "SWEEP_CLASSES"]
 
 hv.Store.set_current_backend("bokeh")
 
@@ -151,9 +151,12 @@ def acceleration_plot(lco, limit_g: float = 0.12) -> hv.Overlay:
         curves = [hv.Curve((t, acc[i]), TIME, ydim, label=labels[i]).opts(color=COLORS[(i + 2) % len(COLORS)],
                                                                            line_width=1.0)
                   for i in range(acc.shape[0])]
-        rms = lco.metrics.acceleration_rms_g or 0.0
+        rms = lco.metrics.acceleration_rms_g
         limit_g = lco.acceleration_limit_g
-        title = f"{acceleration_label(lco)[0].upper()}{acceleration_label(lco)[1:]}: RMS {rms:.3f} g, limit {limit_g:g} g"
+        label = acceleration_label(lco)
+        rms_text = "—" if rms is None else f"{rms:.3f} g"
+        title = f"{label[0].upper()}{label[1:]}: RMS {rms_text}, limit {limit_g:g} g"
+        rms = np.nan if rms is None else rms      # no RMS of a diverging run: the lines are not drawn
     lines = [hv.HLine(rms).opts(color="black", line_dash="dashed", line_width=1.2),
              hv.HLine(-rms).opts(color="black", line_dash="dashed", line_width=1.2),
              hv.HLine(limit_g).opts(color="#d62728", line_dash="dotted", line_width=1.5),
@@ -268,18 +271,23 @@ def df_curve_plot(curve) -> hv.Overlay:
     ])
 
 
-def sweep_plot(sweep) -> hv.Points:
-    """Time-domain amplitudes of the speed sweep (decays at 0; diverging runs not drawn)."""
-    rows = []
-    for p in sweep or []:
-        if p.status in ("diverges", "error") or not np.isfinite(p.amplitude_rad):
-            continue
-        amp = 0.0 if p.status == "decays" else float(np.rad2deg(p.amplitude_rad))
-        rows.append((p.speed_m_s, amp, p.status, STATUS_COLORS.get(p.status, "black")))
-    data = {"speed": [r[0] for r in rows], "amplitude": [r[1] for r in rows],
-            "status": [r[2] for r in rows], "color": [r[3] for r in rows]}
-    return hv.Points(data, [SPEED, AMPLITUDE], ["status", "color"], label="time domain (sweep)").opts(
-        color="color", size=8, marker="circle", line_color="white", tools=["hover"])
+SWEEP_CLASSES = (("lco-periodic", "time domain: LCO"), ("lco-nonperiodic", "time domain: LCO, non-periodic"),
+                 ("decays", "time domain: decays (drawn at 0)"))
+
+
+def sweep_plot(sweep) -> hv.Overlay:
+    """Time-domain amplitudes of the speed sweep, one layer per status (diverging runs are not drawn).
+
+    Colours are fixed per layer (not mapped from the data): a legend of an
+    empty, colour-mapped source breaks BokehJS.
+    """
+    layers = []
+    for status, label in SWEEP_CLASSES:
+        pts = [p for p in (sweep or []) if p.status == status and np.isfinite(p.amplitude_rad)]
+        amp = [0.0 if status == "decays" else float(np.rad2deg(p.amplitude_rad)) for p in pts]
+        layers.append(hv.Points(([p.speed_m_s for p in pts], amp), [SPEED, AMPLITUDE], label=label).opts(
+            color=STATUS_COLORS[status], size=8, marker="circle", line_color="white", tools=["hover"]))
+    return hv.Overlay(layers)
 
 
 def current_point_plot(lco) -> hv.Points:
@@ -307,9 +315,10 @@ def df_background(curve, sweep, flutter=None) -> hv.Overlay:
 def df_options() -> list:
     """Options of the describing-function overlay (apply to the composed overlay)."""
     return [hv.opts.Curve(framewise=True), hv.opts.Points(framewise=True),
-            hv.opts.Overlay(title="LCO amplitude vs airspeed (curves: describing function, dots: time domain)",
-                            responsive=True, height=340, legend_position="top_left", show_grid=True,
-                            toolbar="above", xlabel="airspeed V (m/s)", ylabel="LCO amplitude max|δ| (deg)")]
+            hv.opts.Overlay(title="LCO amplitude vs airspeed",
+                            responsive=True, height=340, legend_position="right", show_grid=True,
+                            toolbar="above", xlabel="airspeed V (m/s)", ylabel="LCO amplitude max|δ| (deg)",
+                            legend_opts={"label_text_font_size": "8pt"})]
 
 
 def df_overlay(curve, sweep, lco, flutter=None) -> hv.Overlay:
@@ -365,7 +374,7 @@ def vf_background(nominal, free) -> hv.Overlay:
 
 def flutter_options(which: str) -> list:
     """Options of the V-g (``"g"``) or V-f (``"f"``) overlay."""
-    title = "V-g (solid: nominal, dashed: zero hinge stiffness)" if which == "g" else "V-f (orange: current airspeed)"
+    title = "V-g (dashed: zero hinge stiffness)" if which == "g" else "V-f (orange: current airspeed)"
     return [hv.opts.Curve(responsive=True, height=HEIGHT, show_grid=True, framewise=True, tools=["hover"]),
             hv.opts.Overlay(title=title, legend_position="right", toolbar="above", xlabel="airspeed V (m/s)",
                             ylabel="damping g" if which == "g" else "frequency (Hz)",

@@ -36,7 +36,6 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -131,6 +130,8 @@ def _registry_build(registry, name: str, kind: str | None):
 
 _MODEL_CACHE: dict = {}
 _MODEL_LOCK = threading.Lock()
+#: (id(registry), name) of the models already built in this process (their build_cached is instant)
+_BUILT: set = set()
 
 
 def load_model(name: str, kind: str | None = None, registry=None):
@@ -363,8 +364,9 @@ class Study(param.Parameterized):
         Provides ``MODELS``, ``DEFAULT_MODEL``, ``build_cached(name)`` and
         ``build(name, element_kind=...)``; default the :mod:`models` package.
     dispatch : callable, optional
-        ``dispatch(coroutine_function)`` schedules background work (the app
-        passes ``pn.state.execute``).  ``None``: compute inline.
+        ``dispatch(function)`` schedules a coroutine function (background
+        work) or a plain function (an update of the inputs) on the event loop;
+        the app passes ``pn.state.execute``.  ``None``: compute inline.
     defer : bool
         With ``dispatch``: compute the fast results (run, flutter, describing
         function) inline now and leave the sweep for :meth:`resume`.
@@ -444,6 +446,7 @@ class Study(param.Parameterized):
         self._atmosphere = atmosphere
         self._batch = batch or contextlib.nullcontext
         self._adapting = False
+        self._sync_build = False
         self._worker_active = False
         self._deferred = bool(dispatch is not None and defer)
         self._target: StudyInputs | None = None
@@ -479,10 +482,23 @@ class Study(param.Parameterized):
         """The built :class:`solver.model.ModalModel` of the current model and element kind."""
         return load_model(self.model, self.element_kind, self._registry)
 
+    def _kind_siblings(self) -> dict:
+        """{kind: registry name} when the model comes as ``<base>-bush`` / ``<base>-actuator`` models."""
+        base, _, suffix = self.model.rpartition("-")
+        if not base or suffix not in ELEMENT_KINDS:
+            return {}
+        sib = {k: f"{base}-{k}" for k in ELEMENT_KINDS if f"{base}-{k}" in self._registry.MODELS}
+        return sib if len(sib) > 1 else {}
+
     def _adapt_to_model(self, kind: str | None = None, reset: bool = True) -> None:
         """Fit every model-dependent parameter (choices, bounds, defaults) to the model."""
         base = self._registry.build_cached(self.model)
+        _BUILT.add((id(self._registry), self.model))
         info0 = model_info(base, self.model)
+        siblings = self._kind_siblings()
+        if siblings:
+            info0 = replace(info0, kinds_available=tuple(siblings), kind_note="")
+            kind = info0.element_kind
         if kind not in info0.kinds_available:
             kind = info0.element_kind
         model = load_model(self.model, kind, self._registry)
@@ -562,10 +578,35 @@ class Study(param.Parameterized):
         if self._adapting:
             return
         names = {e.name for e in events}
+        old = {e.name: e.old for e in events}
+        if "model" in names:
+            others = {e.name: e.new for e in events if e.name != "model"}
+            if not others:
+                self._switch_model(old["model"], kind=None, reset=True)
+                return
+            # a batch (e.g. from the URL): the new model's defaults first, then the other values
+            self._sync_build = True
+            try:
+                self._switch_model(old["model"], kind=None, reset=True)
+            finally:
+                self._sync_build = False
+            if self.model != old["model"]:
+                self.apply(**others)
+            return
+        if "element_kind" in names:
+            sibling = self._kind_siblings().get(self.element_kind)
+            if sibling is not None and sibling != self.model:
+                # the kind is another registry model (e.g. vla-bush / vla-actuator): switch to it
+                previous = self.model
+                self._adapting = True
+                try:
+                    self.model = sibling
+                finally:
+                    self._adapting = False
+                self._switch_model(previous, kind=self.element_kind, reset=False)
+                return
         try:
-            if "model" in names:
-                self._adapt_to_model(kind=None, reset=True)
-            elif "element_kind" in names:
+            if "element_kind" in names:
                 self._adapt_to_model(kind=self.element_kind, reset=False)
             elif "surface" in names:
                 self._adapt_surface()
@@ -582,15 +623,65 @@ class Study(param.Parameterized):
             return
         self.refresh()
 
+    def _switch_model(self, previous: str, kind: str | None, reset: bool) -> None:
+        """Adapt to a newly selected model; a model not built yet is built in the background first."""
+        name = self.model
+        if self._dispatch is not None and not self._sync_build and (id(self._registry), name) not in _BUILT:
+            async def build():
+                loop = asyncio.get_running_loop()
+                timer = loop.call_later(self.loading_delay_s, self._set_busy, "model", True)
+                try:
+                    ok, _ = await loop.run_in_executor(_executor(), _capture(lambda: self._registry.build_cached(name)))
+                finally:
+                    timer.cancel()
+                    self._set_busy("model", False)
+                if self.model != name:       # another model was picked meanwhile
+                    return
+                if ok:
+                    _BUILT.add((id(self._registry), name))
+                # adapt in an ordinary (document-locked) callback: the widgets' new ranges and values
+                # must reach the page in order, not combined (a number box clamps to a stale range)
+                self._dispatch(lambda: self._model_changed(previous, kind, reset))
+            self._dispatch(build)
+            return
+        self._model_changed(previous, kind, reset)
+
+    def _model_changed(self, previous: str, kind: str | None, reset: bool) -> None:
+        try:
+            self._adapt_to_model(kind=kind, reset=reset)
+        except Exception as exc:   # a model that cannot be built: back to the previous one
+            failed = self.model
+            log.exception("building model %r failed", failed)
+            self._adapting = True
+            try:
+                self.model = previous
+                self._adapt_to_model(kind=self.element_kind, reset=False)
+            finally:
+                self._adapting = False
+            self.error = f"model {failed} could not be built ({type(exc).__name__}: {exc}) — showing {previous}"
+            return
+        self.refresh()
+
     def apply(self, **values) -> bool:
         """Set inputs from untrusted values (e.g. a URL), reporting bad ones in :attr:`error`.
 
         ``model`` and ``element_kind`` are applied first; every value that
         cannot be applied is named in the message and the last good result
-        stays.  Returns True if every value was applied.
+        stays.  Returns True if every value was applied and the study is valid.
         """
         problems = []
         order = sorted(values, key=lambda k: (k not in ("model", "element_kind", "surface"), k))
+        self._sync_build = True      # the values after the model need the new model's ranges
+        try:
+            self._apply_values(order, values, problems)
+        finally:
+            self._sync_build = False
+        if problems:
+            self.error = "; ".join(problems) + " — showing the last good result"
+            return False
+        return not self.error
+
+    def _apply_values(self, order, values, problems) -> None:
         for name in order:
             if name not in INPUT_PARAMETERS and name != "run_sweep":
                 problems.append(f"unknown setting {name!r}")
@@ -612,10 +703,6 @@ class Study(param.Parameterized):
                 lo, hi = getattr(p, "bounds", None) or (None, None)
                 rng = f" (allowed {lo:g} to {hi:g})" if isinstance(p, param.Number) and lo is not None else ""
                 problems.append(f"{p.label}: {v!r} rejected{rng}" if rng else f"{p.label}: {exc}")
-        if problems:
-            self.error = "; ".join(problems) + " — showing the last good result"
-            return False
-        return True
 
     # ------------------------------------------------------------ inputs → StudyInputs
     def inputs(self) -> StudyInputs:
@@ -752,8 +839,18 @@ class Study(param.Parameterized):
         """Apply a job's result if its inputs are still current (else drop it: superseded)."""
         if not self._current_key(job, key):
             return
-        with self._batch():
-            self._apply(job, key, ok, value)
+        try:
+            with self._batch():
+                self._apply(job, key, ok, value)
+        except Exception as exc:   # a failing view must not stop the study; the page shows a message
+            log.exception("publishing the %s result failed", job)
+            if job == "sweep":
+                if len(self._sweep_points) == key[1]:
+                    self._sweep_points.append(SweepPoint(float(self._sweep_speeds[key[1]]), "error", float("nan"),
+                                                         float("nan"), None))
+            else:
+                self._done[job] = key
+            self.error = f"could not show the {job} result ({type(exc).__name__}: {exc})"
 
     def _apply(self, job: str, key, ok: bool, value) -> None:
         if job == "sweep":
