@@ -522,6 +522,14 @@ class Study(param.Parameterized):
             self.param.disturbance_mode.objects = list(info.mode_names)
             if self.disturbance_mode not in info.mode_names:
                 self.disturbance_mode = info.mode_names[0]
+            dd = model.meta.get("default_disturbance")
+            if reset and dd:
+                # the model's own default disturbance (e.g. AGARD: the thesis's 4° initial root rotation)
+                if dd.get("kind") in ("hinge", "pulse"):
+                    self.param.update(disturbance_kind=dd["kind"], disturbance_deg=float(dd["deg"]))
+                elif dd.get("kind") == "modal" and dd.get("mode") in info.mode_names:
+                    self.param.update(disturbance_kind="modal", disturbance_mode=dd["mode"],
+                                      disturbance_modal=float(dd["amplitude"]))
             self.param.formulation.constant = False
             if not info.concentrated:
                 self.formulation = "equivalent-stiffness"

@@ -206,6 +206,7 @@ def build_agard(variant: str = "all-movable", freeplay_deg: float = 0.5, n_chord
         "density_kg_m3": cond["density_kg_m3"], "default_speed_m_s": cond["speed_m_s"], "default_mach": cond["mach"],
         "speed_range_m_s": [20.0, 400.0], "conditions": list(THESIS_CONDITIONS),
         "acceleration_outputs": ["tip_le_acceleration"], "acceleration_criterion": False, "gaf_key": key,
+        "default_disturbance": {"kind": "hinge", "deg": 4.0},
         "aerodynamics": "doublet lattice (PanelAero), full span with symmetric motion, 10 boxes per chord",
     })
     return ModalModel(
