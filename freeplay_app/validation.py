@@ -479,9 +479,10 @@ def _main(argv=None):
         json.dump({"rows": [r.as_dict() for r in rows]}, sys.stdout, indent=1, default=float)
 
 
-if __name__ == "__main__":
-    _main()
-
-
 # rows of other models register themselves on import (kept in their own modules)
 from . import validation_agard  # noqa: E402,F401
+
+if __name__ == "__main__":
+    # run through the package module, whose registry the row modules filled
+    from freeplay_app import validation as _package_module
+    _package_module._main()

@@ -14,6 +14,8 @@ MODELS = {
     "airfoil-conner": "3-DOF typical section, Conner et al. Table A.1 parameters and modal damping",
     "agard": "AGARD 445.6 wing as an all-movable surface, root pitch bush with freeplay (thesis 3.2.2)",
     "agard-clamped": "AGARD 445.6 weakened model 3, clamped root (flutter validation)",
+    "vla-bush": "Representative VLA, bush (rotational spring) control surfaces, 40 fictitious-mass modes, DLM GAFs",
+    "vla-actuator": "Representative VLA, actuator-rod control surfaces, 40 fictitious-mass modes, DLM GAFs",
 }
 DEFAULT_MODEL = "airfoil"
 
@@ -32,6 +34,9 @@ def build(name: str = DEFAULT_MODEL, **params):
     if name == "agard-clamped":
         from .agard import build_agard
         return build_agard("clamped", **params)
+    if name in ("vla-bush", "vla-actuator"):
+        from .aero.vla_model import build_vla_model
+        return build_vla_model(name.split("-", 1)[1], **params)
     raise ValueError(f"model must be one of {sorted(MODELS)}, got {name!r}")
 
 

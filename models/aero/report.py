@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["panels_figure", "tables", "main"]
+__all__ = ["panels_figure", "tables", "rfa_figure", "vg_figure", "map_figure", "aircraft", "sized", "main"]
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
@@ -77,7 +77,221 @@ def tables() -> str:
     return "\n".join(out)
 
 
+CONFIGS = (("all", 1.0, "nominal"), ("aileron", 0.0, "ailerons free"), ("elevator", 0.0, "elevator free"),
+           ("rudder", 0.0, "rudder free"))
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def rfa_figure(model, mach: float = 0.5, path=None):
+    """Tabulated vs Roger-fitted GAF terms (thesis Figs 4.35-4.36): the largest elastic diagonal
+    term and the largest off-diagonal term at ``mach``."""
+    from scipy.linalg import eigh
+    from solver.study import prepare_rfa
+    plt = _plt()
+    q = model.gaf.at_mach(mach)
+    k = model.gaf.k
+    rfa = prepare_rfa(model, mach)
+    w2, _ = eigh(model.gk_free + sum(e.gk for e in model.elements), model.gm)
+    mag = np.abs(q[-4])
+    d = np.diag(mag).copy()
+    d[:6] = 0
+    i = int(np.argmax(d))
+    off = mag.copy()
+    np.fill_diagonal(off, 0)
+    off[:6, :] = 0
+    off[:, :6] = 0
+    j1, j2 = np.unravel_index(int(np.argmax(off)), off.shape)
+    kf = np.linspace(0, k[-1], 300)
+    qf = rfa.evaluate(kf)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
+    for col, (a, b) in enumerate(((i, i), (j1, j2))):
+        for row, (part, lab) in enumerate(((np.real, "Re Q"), (np.imag, "Im Q"))):
+            ax = axes[row, col]
+            ax.plot(k, part(q[:, a, b]), "o", label="DLM table")
+            ax.plot(kf, part(qf[:, a, b]), "-", label=f"Roger, {rfa.n_lags} lags")
+            ax.set_xlabel("k = ωc/2V")
+            ax.set_ylabel(f"{lab}({a + 1},{b + 1})")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+    axes[0, 0].set_title(f"{model.mode_names[i]} (diagonal)", fontsize=9)
+    axes[0, 1].set_title(f"{model.mode_names[j1]} ← {model.mode_names[j2]}", fontsize=9)
+    fig.suptitle(f"{model.name}, Mach {mach:g}: max fit error {rfa.max_error:.3g} (per k, relative to max |Q|)",
+                 fontsize=10)
+    fig.tight_layout()
+    path = Path(path) if path else DOCS / "img" / f"aero_rfa_{model.name}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def vg_figure(result, title: str, path):
+    """V-g and V-f of the elastic branches of a :class:`models.aero.flutter_map.MatchedFlutter`."""
+    plt = _plt()
+    pk = result.pk
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 8), sharex=True)
+    fl = pk.flutter
+    for j in range(pk.damping_g.shape[0]):
+        f = pk.frequency_hz[j]
+        if f.max() < 2.0 or f.min() > 60.0:
+            continue
+        lw = 2.2 if fl is not None and j == fl.mode else 0.8
+        a1.plot(pk.speeds_m_s, pk.damping_g[j], lw=lw)
+        a2.plot(pk.speeds_m_s, f, lw=lw)
+    a1.axhline(0, color="k", lw=0.6)
+    a1.axvline(result.speed_m_s, color="r", ls="--", lw=0.8, label="matched speed")
+    a1.set_ylim(-0.6, 0.3)
+    a1.set_ylabel("g")
+    a1.legend(fontsize=8)
+    a2.set_ylim(0, 60)
+    a2.set_ylabel("f [Hz]")
+    a2.set_xlabel("V [m/s]")
+    a1.set_title(title, fontsize=10)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def map_figure(maps: dict, path):
+    """Flutter maps (thesis Figs 4.39-4.40): one panel per configuration."""
+    from .envelope import ENVELOPE
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(maps), figsize=(4 * len(maps), 4), sharey=True)
+    for ax, (lab, d) in zip(np.atleast_1d(axes), maps.items()):
+        ax.plot(ENVELOPE[:, 0], ENVELOPE[:, 1], "k-")
+        for p in d["points"]:
+            ax.plot(p["mach"], p["altitude_ft"], "rx" if p["flutters"] else "go", ms=7 if p["flutters"] else 5)
+        ax.set_title(lab, fontsize=10)
+        ax.set_xlabel("Mach")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("altitude [ft]")
+    fig.suptitle(f"{next(iter(maps.values()))['model']}: x flutters at the matched point, o flutter-free", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def aircraft(variants=("bush", "actuator"), altitude_step_ft: float = 2500.0, vg: bool = True) -> str:
+    """Figures and markdown tables of the aircraft GAFs, RFA, V-g and flutter maps."""
+    import json
+    import time
+    import models
+    from .flutter_map import envelope_map, envelope_points, matched_flutter, rfa_report
+    pts = envelope_points(altitude_step_ft=altitude_step_ft)
+    from .vla_gaf import shipped_path
+    from .vla_model import surface_factors
+    out = ["| variant | Mach | RFA max error | RFA rms error | used (≤ limit) |", "|---|---|---|---|---|"]
+    maps_all = {}
+    for v in variants:
+        m = models.build(f"vla-{v}")
+        for r in rfa_report(m):
+            out.append(f"| {v} | {r['mach']:g} | {r['max_error']:.4f} | {r['rms_error']:.4f} | {r['ok']} |")
+        rfa_figure(m, 0.5)
+        maps = {}
+        for surf, fac, lab in CONFIGS:
+            t0 = time.perf_counter()
+            maps[lab] = envelope_map(m, surf, fac, points=pts)
+            maps[lab]["seconds"] = time.perf_counter() - t0
+            if not vg:
+                continue
+            r = matched_flutter(m, 0.5, 0.0, surface_factors(surf, fac))
+            vg_figure(r, f"{m.name}, {lab}, Mach 0.5 sea level (ρ = {r.density_kg_m3:.3f} kg/m³)",
+                      DOCS / "img" / f"aero_vg_{v}_{surf}.png")
+        map_figure(maps, DOCS / "img" / f"aero_map_{v}.png")
+        maps_all[v] = maps
+        out.append("")
+    (DOCS / "img" / "aero_maps.json").write_text(json.dumps(maps_all, indent=0, default=float))
+    out.append("| variant | configuration | points flutter / inside | min margin (V_f/V − 1) | "
+               "first flutter mechanism (lowest margin) | time (s) |")
+    out.append("|---|---|---|---|---|---|")
+    for v, maps in maps_all.items():
+        for lab, d in maps.items():
+            pts = d["points"]
+            nf = sum(p["flutters"] for p in pts)
+            ms = [p for p in pts if p["margin"] is not None]
+            worst = min(ms, key=lambda p: p["margin"]) if ms else None
+            mech = "—" if worst is None else (f"{worst['flutter_frequency_hz']:.1f} Hz, {worst['mode']} at M "
+                                              f"{worst['mach']:g} / {worst['altitude_ft']:g} ft")
+            mg = "> 1" if worst is None else f"{worst['margin']:+.3f}"
+            out.append(f"| {v} | {lab} | {nf} / {len(pts)} | {mg} | {mech} | {d['seconds']:.1f} |")
+    for v in variants:
+        out.append(f"\nshipped table {shipped_path(v).name}: {shipped_path(v).stat().st_size / 1e6:.2f} MB")
+    return "\n".join(out)
+
+
+def sized(variant: str = "actuator") -> str:
+    """Actuator sizing (thesis 4.1.2) and the flutter maps of the sized aircraft; markdown."""
+    import json
+    import time
+    import models
+    from models.vla import build_structure
+    from .actuator_sizing import size_actuators
+    from .envelope import ENVELOPE
+    from .flutter_map import envelope_map
+    from .vla_model import SURFACE_ELEMENTS
+    m = models.build("vla-actuator")
+    s = build_structure("actuator")
+    t0 = time.perf_counter()
+    sz = size_actuators(m, s)
+    t_size = time.perf_counter() - t0
+    base = {}
+    for surf, r in sz.items():
+        ratio = (r["chosen"] or r["scan"][-1])["area_ratio"]
+        base.update({e: ratio for e in SURFACE_ELEMENTS[surf]})
+    out = [f"Sizing time {t_size:.0f} s (checked at the {len(ENVELOPE) - 1} envelope corners).", "",
+           "| surface | default area (mm²) | scan: area ratio → min margin | chosen area (mm²) | K_act | "
+           "K_backup main | K_backup cs | K_total (N·m/rad) |", "|---|---|---|---|---|---|---|---|"]
+    for surf, r in sz.items():
+        scan = ", ".join(f"{x['area_ratio']:g}: {'> 1' if x['min_margin'] is None else format(x['min_margin'], '+.2f')}"
+                         for x in r["scan"])
+        ch = r["chosen"]
+        cl = r.get("control_loop_nm_per_rad")
+        if ch is None:
+            out.append(f"| {surf} | {r['default_area_mm2']:.3g} | {scan} | none in the scan | | | | |")
+        else:
+            out.append(f"| {surf} | {r['default_area_mm2']:.3g} | {scan} | {ch['area_mm2']:.3g} | {cl['actuator']:.4g} | "
+                       f"{cl['backup_main']:.4g} | {cl['backup_cs']:.4g} | {cl['total']:.4g} |")
+    maps = {}
+    from .flutter_map import envelope_points
+    pts = envelope_points(altitude_step_ft=5000.0)
+    for surf, fac, lab in CONFIGS:
+        if surf == "all":
+            maps["sized, nominal"] = envelope_map(m, "rudder", base["rudder"], base_factors=base, points=pts)
+        else:
+            maps[f"sized, {lab}"] = envelope_map(m, surf, 0.0, base_factors=base, points=pts)
+    map_figure(maps, DOCS / "img" / "aero_map_actuator_sized.png")
+    (DOCS / "img" / "aero_sizing.json").write_text(json.dumps({"sizing": sz, "factors": base, "maps": maps},
+                                                              indent=0, default=float))
+    out += ["", "| configuration (sized actuator aircraft) | points flutter / inside | min margin | mechanism |",
+            "|---|---|---|---|"]
+    for lab, d in maps.items():
+        pts = d["points"]
+        ms = [p for p in pts if p["margin"] is not None]
+        w = min(ms, key=lambda p: p["margin"]) if ms else None
+        out.append(f"| {lab} | {sum(p['flutters'] for p in pts)} / {len(pts)} | "
+                   f"{'> 1' if w is None else format(w['margin'], '+.3f')} | "
+                   f"{'—' if w is None else format(w['flutter_frequency_hz'], '.1f') + ' Hz, ' + w['mode'] + ' at M ' + format(w['mach'], 'g') + ' / ' + format(w['altitude_ft'], 'g') + ' ft'} |")
+    return "\n".join(out)
+
+
 def main():
+    import sys
+    if "--sized" in sys.argv:
+        print(sized())
+        return
+    if "--aircraft" in sys.argv:
+        coarse = "--coarse" in sys.argv
+        print(aircraft(altitude_step_ft=5000.0 if coarse else 2500.0, vg=not coarse))
+        return
     print(panels_figure())
     print(tables())
 

@@ -1,0 +1,241 @@
+"""Matched-point flutter and flutter maps of the VLA envelope (thesis Figs 4.39-4.40).
+
+A *matched point* (Mach M, altitude h) has V = M·a(h) and ρ = ρ(h) from the
+US 1976 standard atmosphere (:mod:`solver.atmosphere`).  At that density and
+the nearest tabulated GAF Mach (GAFs are not interpolated across Mach; the
+grid of the maps uses the tabulated Mach numbers), a p-k sweep
+(:func:`models.aero.aircraft_pk.pk_sweep`) runs over
+V·(0.25, 0.275, …, 2.0); the point *flutters* when an elastic branch
+(2-58 Hz, :data:`~models.aero.aircraft_pk.FLUTTER_MAX_HZ`) has g > 0 at V, i.e. the
+flutter speed at that density is at or below the matched speed.  The
+``margin`` is V_f/V − 1 (negative: flutter), ``None`` when nothing flutters up
+to 2 V (margin > 1).
+
+Roger RFA (:func:`solver.study.prepare_rfa`, 4 lags) supplies Q above the last
+tabulated k = 3; :func:`rfa_report` gives the fit error per Mach.  A fit whose
+max error exceeds :data:`RFA_ERROR_LIMIT` is not used (Q is then held at
+k = 3) and the result says so (``rfa_used`` False, ``warnings``).
+
+Bad input raises ValueError naming the parameter: Mach outside the GAF table,
+altitude outside the atmosphere, unknown surface, negative factor.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solver.atmosphere import ft_to_m, m_to_ft, matched_point
+
+from .aircraft_pk import FLUTTER_MAX_HZ, FLUTTER_MIN_HZ, AircraftPk, pk_sweep
+from .envelope import ENVELOPE, inside_envelope
+from .vla_model import surface_factors
+
+__all__ = ["RFA_ERROR_LIMIT", "SPEED_FACTORS", "MatchedFlutter", "rfa_report", "checked_rfa", "table_mach",
+           "matched_flutter", "envelope_points", "envelope_map"]
+
+#: max RFA error (per k, relative to the largest |Q| term at that k) accepted for use above the table
+RFA_ERROR_LIMIT = 0.05
+#: sweep speeds as multiples of the matched speed
+SPEED_FACTORS = np.round(np.arange(0.25, 2.0 + 1e-9, 0.025), 6)
+_I_MATCHED = int(np.argmin(np.abs(SPEED_FACTORS - 1.0)))
+
+
+def table_mach(model, mach: float) -> float:
+    """Nearest tabulated Mach of ``model.gaf`` (ties: the higher, whose compressibility is the more
+    critical); ValueError outside [first, last] tabulated."""
+    ms = np.asarray(model.gaf.mach, float)
+    if not (np.isfinite(mach) and ms.min() - 1e-9 <= mach <= ms.max() + 1e-9):
+        raise ValueError(f"mach must be within the GAF table [{ms.min():g}, {ms.max():g}], got {mach}")
+    d = np.round(np.abs(ms - mach), 9)
+    return float(ms[d == d.min()].max())      # a tie (Mach 0.4 between 0.3 and 0.5) takes the higher Mach
+
+
+def rfa_report(model, n_lags: int = 4) -> list[dict]:
+    """Roger fit error per tabulated Mach: ``{"mach", "max_error", "rms_error", "ok", "lag_roots"}``."""
+    from solver.study import prepare_rfa
+    out = []
+    for m in model.gaf.mach:
+        r = prepare_rfa(model, float(m), n_lags)
+        out.append({"mach": float(m), "max_error": r.max_error, "rms_error": r.rms_error,
+                    "ok": bool(r.max_error <= RFA_ERROR_LIMIT), "lag_roots": [float(b) for b in r.lag_roots]})
+    return out
+
+
+def checked_rfa(model, mach: float, n_lags: int = 4):
+    """(rfa or None, warnings): the fit at ``mach`` if its max error is within :data:`RFA_ERROR_LIMIT`."""
+    from solver.study import prepare_rfa
+    r = prepare_rfa(model, mach, n_lags)
+    if r.max_error <= RFA_ERROR_LIMIT:
+        return r, []
+    return None, [f"Roger RFA at Mach {mach:g} has max error {r.max_error:.3g} > {RFA_ERROR_LIMIT:g}: not used; "
+                  f"Q held at the last tabulated k = {model.gaf.k[-1]:g} above it"]
+
+
+@dataclass
+class MatchedFlutter:
+    """p-k flutter at one matched point (SI inside)."""
+
+    mach: float
+    gaf_mach: float
+    altitude_m: float
+    speed_m_s: float
+    density_kg_m3: float
+    factors: dict
+    pk: AircraftPk
+    rfa_used: bool
+    warnings: list = field(default_factory=list)
+    matched_index: int = _I_MATCHED       #: index of the sweep speed the verdict is taken at
+
+    @property
+    def flutter_speed_m_s(self) -> float | None:
+        if self.pk.max_damping(0) > 0:
+            return float(self.pk.speeds_m_s[0])       # an in-band branch is unstable from the first speed on
+        f = self.pk.flutter
+        return None if f is None else f.speed_m_s
+
+    @property
+    def flutters(self) -> bool:
+        """An elastic branch is unstable at the matched speed."""
+        return bool(self.pk.max_damping(self.matched_index) > 0)
+
+    @property
+    def margin(self) -> float | None:
+        vf = self.flutter_speed_m_s
+        return None if vf is None else vf / self.speed_m_s - 1.0
+
+    def mechanism(self) -> dict | None:
+        """Branch, frequency and in-vacuo label of the first flutter onset."""
+        f = self.pk.flutter
+        if f is None:
+            return None
+        return {"mode": self.pk.mode_labels[f.mode], "speed_m_s": f.speed_m_s, "frequency_hz": f.frequency_hz}
+
+    def summary(self, vg_table: bool = True) -> dict:
+        d = {"mach": self.mach, "gaf_mach": self.gaf_mach, "altitude_m": self.altitude_m,
+             "altitude_ft": float(m_to_ft(self.altitude_m)), "matched_speed_m_s": self.speed_m_s,
+             "density_kg_m3": self.density_kg_m3, "hinge_stiffness_factors": self.factors,
+             "flutter_speed_m_s": self.flutter_speed_m_s,
+             "flutter_frequency_hz": None if self.pk.flutter is None else self.pk.flutter.frequency_hz,
+             "flutter_mechanism": self.mechanism(), "flutters_at_matched_point": self.flutters,
+             "beyond_flutter_speed": self.flutters, "margin": self.margin, "rfa_used": self.rfa_used,
+             "warnings": list(self.warnings),
+             "crossings": [c.__dict__ for c in self.pk.crossings],
+             "excluded_crossings": [c.__dict__ for c in self.pk.excluded_crossings]}
+        if vg_table:
+            d["vg_table"] = self.pk.table()
+        return d
+
+
+def _ratios(model, hinge_stiffness_factor):
+    if isinstance(hinge_stiffness_factor, dict):
+        unknown = set(hinge_stiffness_factor) - {e.name for e in model.elements}
+        if unknown:
+            raise ValueError(f"hinge_stiffness_factor: unknown elements {sorted(unknown)}; "
+                             f"available: {[e.name for e in model.elements]}")
+        r = np.array([float(hinge_stiffness_factor.get(e.name, 1.0)) for e in model.elements])
+    else:
+        r = np.full(len(model.elements), float(hinge_stiffness_factor))
+    if not np.all(np.isfinite(r)) or np.any(r < 0):
+        raise ValueError(f"hinge_stiffness_factor must be finite and >= 0, got {hinge_stiffness_factor}")
+    return r
+
+
+def matched_flutter(model, mach: float, altitude_m: float, hinge_stiffness_factor=1.0, speeds_m_s=None,
+                    n_lags: int = 4) -> MatchedFlutter:
+    """p-k flutter at the matched point (Mach, altitude [m]).
+
+    Parameters
+    ----------
+    model : ModalModel
+        An aircraft model with a multi-Mach GAF table (``vla-bush``, ``vla-actuator``).
+    mach : float
+        Flight Mach number, within the GAF table's range.
+    altitude_m : float
+        Geometric altitude [m] within the standard atmosphere.
+    hinge_stiffness_factor : float or dict
+        One factor for every element, or element name → factor (others 1).
+    speeds_m_s : sequence, optional
+        Sweep speeds (default :data:`SPEED_FACTORS` × matched speed; the
+        matched-point verdict needs the default sweep).
+    n_lags : int
+        Lag terms of the Roger RFA.
+    """
+    gm = table_mach(model, float(mach))
+    v, rho = matched_point(float(mach), float(altitude_m))
+    ratios = _ratios(model, hinge_stiffness_factor)
+    rfa, warns = checked_rfa(model, gm, n_lags)
+    speeds = v * SPEED_FACTORS if speeds_m_s is None else np.asarray(speeds_m_s, float)
+    pk = pk_sweep(model, rho, speeds, mach=gm, stiffness_ratios=ratios, rfa=rfa)
+    if not np.all(pk.converged):
+        warns.append(f"{int((~pk.converged).sum())} of {pk.converged.size} p-k roots did not converge")
+    if abs(gm - mach) > 1e-9:
+        warns.append(f"GAFs of the nearest tabulated Mach {gm:g} used for Mach {mach:g}")
+    res = MatchedFlutter(mach=float(mach), gaf_mach=gm, altitude_m=float(altitude_m), speed_m_s=v,
+                         density_kg_m3=rho, factors={e.name: float(r) for e, r in zip(model.elements, ratios)},
+                         pk=pk, rfa_used=rfa is not None, warnings=warns)
+    if speeds_m_s is not None:
+        # verdict at the sweep speed nearest the matched speed
+        i = int(np.argmin(np.abs(speeds - v)))
+        res.matched_index = i
+        res.warnings.append(f"custom sweep: matched-point verdict from the sweep speed {speeds[i]:.4g} m/s")
+    return res
+
+
+def envelope_points(mach_values=None, altitude_step_ft: float = 2500.0) -> list[tuple[float, float]]:
+    """(Mach, altitude ft) grid points inside the envelope polygon.
+
+    Default Mach values: the tabulated 0.3, 0.5, 0.7, 0.9 plus 0.4, 0.6, 0.8
+    (which use the GAFs of the nearest tabulated Mach below).
+    """
+    ms = np.round(np.arange(0.3, 0.9 + 1e-9, 0.1), 6) if mach_values is None else np.asarray(mach_values, float)
+    hs = np.arange(0.0, 15000.0 + 1e-9, float(altitude_step_ft))
+    return [(float(m), float(h)) for m in ms for h in hs if inside_envelope(m, h)[0]]
+
+
+def envelope_map(model, surface: str | None = None, hinge_stiffness_factor: float = 0.0, points=None,
+                 progress=None, base_factors: dict | None = None) -> dict:
+    """Flutter map of the envelope with ``surface`` at ``hinge_stiffness_factor`` × nominal.
+
+    Parameters
+    ----------
+    model : ModalModel
+    surface : str or None
+        ``aileron`` (both), ``aileron_left``, ``aileron_right``, ``elevator``,
+        ``rudder``, or ``None``/``"all"`` (the factor on every surface;
+        factor 1 = the nominal aircraft).
+    hinge_stiffness_factor : float
+    points : list of (mach, altitude_ft), optional
+        Default :func:`envelope_points`.
+    base_factors : dict, optional
+        Element name → factor of the "nominal" aircraft the map starts from
+        (e.g. sized actuators, :mod:`models.aero.actuator_sizing`); ``surface``'s
+        factor replaces its entries.
+
+    Returns
+    -------
+    dict
+        ``{"envelope": [[mach, ft], ...], "surface", "hinge_stiffness_factor", "model",
+        "points": [{"mach", "altitude_ft", "speed_m_s", "density_kg_m3", "flutters", "margin",
+        "flutter_speed_m_s", "flutter_frequency_hz", "mode"}], "warnings"}``.
+    """
+    factors = surface_factors(surface, hinge_stiffness_factor)
+    if base_factors:
+        own = factors if isinstance(factors, dict) else {e.name: factors for e in model.elements}
+        factors = {**base_factors, **own}
+    pts = envelope_points() if points is None else [(float(m), float(h)) for m, h in points]
+    out, warns = [], set()
+    for i, (m, h) in enumerate(pts):
+        r = matched_flutter(model, m, float(ft_to_m(h)), factors)
+        mech = r.mechanism()
+        out.append({"mach": m, "altitude_ft": h, "speed_m_s": r.speed_m_s, "density_kg_m3": r.density_kg_m3,
+                    "flutters": r.flutters, "margin": r.margin, "flutter_speed_m_s": r.flutter_speed_m_s,
+                    "flutter_frequency_hz": None if mech is None else mech["frequency_hz"],
+                    "mode": None if mech is None else mech["mode"]})
+        warns.update(w for w in r.warnings if not w.startswith("GAFs of the nearest"))
+        if progress is not None:
+            progress(i + 1, len(pts))
+    return {"model": model.name, "surface": surface or "all", "hinge_stiffness_factor": float(hinge_stiffness_factor),
+            "base_factors": dict(base_factors or {}),
+            "envelope": ENVELOPE.tolist(), "points": out, "warnings": sorted(warns),
+            "flutter_band_hz": [FLUTTER_MIN_HZ, FLUTTER_MAX_HZ]}
