@@ -476,7 +476,8 @@ def _main(argv=None):
     if a.markdown:
         print(markdown(rows))
     else:
-        json.dump({"rows": [r.as_dict() for r in rows]}, sys.stdout, indent=1, default=float)
+        from .cli import _jsonable
+        json.dump(_jsonable({"rows": [r.as_dict() for r in rows]}), sys.stdout, indent=1)
 
 
 # rows of other models register themselves on import (kept in their own modules)

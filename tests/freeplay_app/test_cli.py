@@ -87,3 +87,9 @@ def test_limits_json():
     assert set(d["combined"]) == {"fixed-tightest", "uniform"}
     bad = run("limits", "--model", "airfoil", "--speeds", "12", "--surfaces", "rudder")
     assert bad.returncode == 2 and "rudder" in bad.stderr
+
+
+def test_jsonable_handles_complex_and_arrays():
+    from freeplay_app.cli import _jsonable
+    assert json.dumps(_jsonable({"a": 1 + 2j, "b": __import__("numpy").array([1.5, float("nan")])})) == \
+        '{"a": {"re": 1.0, "im": 2.0}, "b": [1.5, null]}'
