@@ -75,13 +75,6 @@ class DfPoint:
     stable: bool
 
 
-def _growth(model, rfa, density, speed, ratios):
-    ss = assemble_state_space(model, rfa, density, speed)
-    lam = np.linalg.eigvals(ss.matrix(ratios))
-    i = int(np.argmax(lam.real))
-    return lam[i].real, abs(lam[i].imag) / (2 * np.pi)
-
-
 def critical_stiffness_ratios(model: ModalModel, rfa: RogerRFA, density: float, speed: float,
                               element: int = 0, n_grid: int = 41) -> list[tuple[float, float, bool]]:
     """Stiffness ratios FS* ∈ (0, 1) of ``element`` at which the system is neutrally stable.
@@ -99,13 +92,14 @@ def critical_stiffness_ratios(model: ModalModel, rfa: RogerRFA, density: float, 
         r[element] = fs
         return r
     grid = np.linspace(0.0, 1.0, n_grid)
-    gr = np.array([_growth(model, rfa, density, speed, ratios(fs))[0] for fs in grid])
+    ss = assemble_state_space(model, rfa, density, speed)     # once per speed: only FS changes below
+    gr = np.array([ss.growth_rate(ratios(fs))[0] for fs in grid])
     out = []
     for i in range(n_grid - 1):
         if gr[i] * gr[i + 1] < 0:
-            fs = brentq(lambda x: _growth(model, rfa, density, speed, ratios(x))[0], grid[i], grid[i + 1],
-                        xtol=1e-12)
-            out.append((float(fs), float(_growth(model, rfa, density, speed, ratios(fs))[1]), bool(gr[i] > 0)))
+            fs = brentq(lambda x: ss.growth_rate(ratios(x))[0], grid[i], grid[i + 1], xtol=1e-12)
+            lam = ss.growth_rate(ratios(fs))[1]
+            out.append((float(fs), abs(lam.imag) / (2 * np.pi), bool(gr[i] > 0)))
     return out
 
 

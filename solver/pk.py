@@ -114,26 +114,25 @@ class PkResult:
         return rows
 
 
-def _roots(gm, gc, gk, q_of_k, rho, v, c, k):
+def _roots(minv, gc, gk, q_of_k, rho, v, c, k):
     qk = q_of_k(k)
     kk = max(k, K_MIN)
     b = gc - rho * c * v / (4 * kk) * qk.imag
     kmat = gk - 0.5 * rho * v * v * qk.real
-    n = gm.shape[0]
+    n = minv.shape[0]
     a = np.zeros((2 * n, 2 * n))
     a[:n, n:] = np.eye(n)
-    minv = np.linalg.inv(gm)
     a[n:, :n] = -minv @ kmat
     a[n:, n:] = -minv @ b
     return np.linalg.eigvals(a)
 
 
-def _solve_mode(gm, gc, gk, q_of_k, rho, v, c, p_guess, max_iter=60, tol=1e-9):
+def _solve_mode(minv, gc, gk, q_of_k, rho, v, c, p_guess, max_iter=60, tol=1e-9):
     """Converge one p-k root near ``p_guess`` (rad/s); returns (p, converged)."""
     p = complex(p_guess)
     for _ in range(max_iter):
         k = abs(p.imag) * c / (2 * v) if v > 0 else 0.0
-        r = _roots(gm, gc, gk, q_of_k, rho, v, c, k)
+        r = _roots(minv, gc, gk, q_of_k, rho, v, c, k)
         r = r[r.imag >= -1e-12]
         # nearest root, distance scaled by the frequency so low-frequency modes are not stolen
         p_new = r[np.argmin(np.abs(r - p) / max(abs(p), 1.0))]
@@ -143,7 +142,7 @@ def _solve_mode(gm, gc, gk, q_of_k, rho, v, c, p_guess, max_iter=60, tol=1e-9):
     return p, False
 
 
-def _separate_duplicates(p, ok, gm, gc, gk, q_of_k, rho, v, c):
+def _separate_duplicates(p, ok, minv, gc, gk, q_of_k, rho, v, c):
     """Re-solve branches that converged onto the same root, from the nearest root not yet taken."""
     n = p.size
     for j in range(n):
@@ -151,14 +150,14 @@ def _separate_duplicates(p, ok, gm, gc, gk, q_of_k, rho, v, c):
             if abs(p[j] - p[i]) > 1e-6 * max(abs(p[i]), 1.0):
                 continue
             k = abs(p[j].imag) * c / (2 * v) if v > 0 else 0.0
-            cand = _roots(gm, gc, gk, q_of_k, rho, v, c, k)
+            cand = _roots(minv, gc, gk, q_of_k, rho, v, c, k)
             cand = cand[cand.imag >= -1e-12]
             taken = np.delete(p, j)
             free = [r for r in cand if np.min(np.abs(taken - r)) > 1e-6 * max(abs(r), 1.0)]
             if not free:
                 break
             start = min(free, key=lambda r: abs(r - p[j]))
-            p[j], ok[j] = _solve_mode(gm, gc, gk, q_of_k, rho, v, c, start)
+            p[j], ok[j] = _solve_mode(minv, gc, gk, q_of_k, rho, v, c, start)
             break
 
 
@@ -178,6 +177,7 @@ def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = N
     ratios = np.ones(len(model.elements)) if stiffness_ratios is None else stiffness_ratios
     gk = model.gk_with_ratios(ratios)
     gm, gc = model.gm, model.gc
+    minv = np.linalg.inv(gm)
     c = model.gaf.ref_chord_m
     q_of_k = GafInterpolator(model.gaf.k, model.gaf.at_mach(mach), rfa)
     n = model.n_modes
@@ -195,10 +195,10 @@ def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = N
     for i, v in enumerate(speeds):
         for j in range(n):
             guess = p_prev[j] if i == 0 else (2 * pks[j, i - 1] - pks[j, i - 2] if i >= 2 else pks[j, i - 1])
-            p, ok = _solve_mode(gm, gc, gk, q_of_k, rho, v, c, guess)
+            p, ok = _solve_mode(minv, gc, gk, q_of_k, rho, v, c, guess)
             pks[j, i] = p
             conv[j, i] = ok
-        _separate_duplicates(pks[:, i], conv[:, i], gm, gc, gk, q_of_k, rho, v, c)
+        _separate_duplicates(pks[:, i], conv[:, i], minv, gc, gk, q_of_k, rho, v, c)
     for j in range(n):
         for i in range(nv):
             w = abs(pks[j, i].imag)
@@ -217,14 +217,14 @@ def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = N
             if refine:
                 def gfun(vv, pa=pks[j, i], pb=pks[j, i + 1], va=va, vb=vb):
                     guess = pa + (pb - pa) * (vv - va) / (vb - va)
-                    p, _ = _solve_mode(gm, gc, gk, q_of_k, rho, vv, c, guess)
+                    p, _ = _solve_mode(minv, gc, gk, q_of_k, rho, vv, c, guess)
                     return p.real
                 try:
                     vc = brentq(gfun, va, vb, xtol=1e-8 * vb)
                 except ValueError:
                     vc = va + (vb - va) * (-g0) / (g1 - g0)
                 guess = pks[j, i] + (pks[j, i + 1] - pks[j, i]) * (vc - va) / (vb - va)
-                pc, _ = _solve_mode(gm, gc, gk, q_of_k, rho, vc, c, guess)
+                pc, _ = _solve_mode(minv, gc, gk, q_of_k, rho, vc, c, guess)
                 fc = abs(pc.imag) / (2 * np.pi)
             else:
                 vc = va + (vb - va) * (-g0) / (g1 - g0)
@@ -238,10 +238,7 @@ def pk_flutter(model: ModalModel, density: float, speeds, mach: float | None = N
 def max_growth_rate(model: ModalModel, rfa: RogerRFA, density: float, speed: float,
                     stiffness_ratios=None) -> tuple[float, complex]:
     """Largest real part [1/s] of the RFA state matrix's eigenvalues, and that eigenvalue."""
-    ss = assemble_state_space(model, rfa, density, speed)
-    lam = np.linalg.eigvals(ss.matrix(stiffness_ratios))
-    i = int(np.argmax(lam.real))
-    return float(lam[i].real), complex(lam[i])
+    return assemble_state_space(model, rfa, density, speed).growth_rate(stiffness_ratios)
 
 
 def statespace_flutter(model: ModalModel, rfa: RogerRFA, density: float, speeds,

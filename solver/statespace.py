@@ -92,6 +92,12 @@ class StateSpace:
                 a += fs * self.element_stiffness_matrix(e.gk)
         return a
 
+    def growth_rate(self, ratios=None) -> tuple[float, complex]:
+        """Largest real part [1/s] of the eigenvalues of ``matrix(ratios)``, and that eigenvalue."""
+        lam = np.linalg.eigvals(self.matrix(ratios))
+        i = int(np.argmax(lam.real))
+        return float(lam[i].real), complex(lam[i])
+
     def state_row(self, row: np.ndarray, derivative: int = 0) -> np.ndarray:
         """State row giving row·ξ (derivative 0) or row·ξ' (1)."""
         n = self.n_modes
