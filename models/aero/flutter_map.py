@@ -104,19 +104,35 @@ class MatchedFlutter:
         return None if vf is None else vf / self.speed_m_s - 1.0
 
     def mechanism(self) -> dict | None:
-        """Branch, frequency and in-vacuo label of the first flutter onset."""
-        f = self.pk.flutter
+        """Branch of the first flutter: in-vacuo label, speed [m/s] and frequency [Hz].
+
+        When an in-band branch is already unstable at the first sweep speed
+        (:attr:`flutter_speed_m_s` is that speed), the mechanism is the most
+        unstable in-band branch there (``"from_first_speed"`` True), not the
+        first later crossing of another branch; otherwise the first in-band
+        onset (``"from_first_speed"`` False).  None when nothing flutters.
+        """
+        pk = self.pk
+        if pk.max_damping(0) > 0:
+            f0, g0 = pk.frequency_hz[:, 0], pk.damping_g[:, 0]
+            band = (f0 >= FLUTTER_MIN_HZ) & (f0 <= FLUTTER_MAX_HZ)
+            j = int(np.argmax(np.where(band, g0, -np.inf)))
+            return {"mode": pk.mode_labels[j], "speed_m_s": float(pk.speeds_m_s[0]),
+                    "frequency_hz": float(f0[j]), "from_first_speed": True}
+        f = pk.flutter
         if f is None:
             return None
-        return {"mode": self.pk.mode_labels[f.mode], "speed_m_s": f.speed_m_s, "frequency_hz": f.frequency_hz}
+        return {"mode": pk.mode_labels[f.mode], "speed_m_s": f.speed_m_s, "frequency_hz": f.frequency_hz,
+                "from_first_speed": False}
 
     def summary(self, vg_table: bool = True) -> dict:
+        mech = self.mechanism()
         d = {"mach": self.mach, "gaf_mach": self.gaf_mach, "altitude_m": self.altitude_m,
              "altitude_ft": float(m_to_ft(self.altitude_m)), "matched_speed_m_s": self.speed_m_s,
              "density_kg_m3": self.density_kg_m3, "hinge_stiffness_factors": self.factors,
              "flutter_speed_m_s": self.flutter_speed_m_s,
-             "flutter_frequency_hz": None if self.pk.flutter is None else self.pk.flutter.frequency_hz,
-             "flutter_mechanism": self.mechanism(), "flutters_at_matched_point": self.flutters,
+             "flutter_frequency_hz": None if mech is None else mech["frequency_hz"],
+             "flutter_mechanism": mech, "flutters_at_matched_point": self.flutters,
              "beyond_flutter_speed": self.flutters, "margin": self.margin, "rfa_used": self.rfa_used,
              "warnings": list(self.warnings),
              "crossings": [c.__dict__ for c in self.pk.crossings],

@@ -194,6 +194,34 @@ def test_table_mach_rule(bush):
         fm.table_mach(bush, 0.05)
 
 
+def _synthetic_matched(g_first_speed):
+    """MatchedFlutter on a hand-made 3-branch V-g: branch 0 (20 Hz) crosses g = 0 at the third speed;
+    branch 1 (30 Hz) has g = ``g_first_speed`` at the first speed and stays there; branch 2 (70 Hz,
+    outside the flutter band) is unstable throughout."""
+    from models.aero.aircraft_pk import AircraftPk
+    from solver.pk import FlutterCrossing
+    v = np.array([10.0, 20.0, 30.0, 40.0])
+    g = np.array([[-0.2, -0.1, 0.05, 0.1], [g_first_speed] * 4, [0.3] * 4])
+    f = np.array([[20.0] * 4, [30.0] * 4, [70.0] * 4])
+    pk = AircraftPk(speeds_m_s=v, damping_g=g, frequency_hz=f, mode_labels=["a 20 Hz", "b 30 Hz", "c 70 Hz"],
+                    crossings=[FlutterCrossing(mode=0, speed_m_s=26.7, frequency_hz=20.0, onset=True)])
+    return fm.MatchedFlutter(mach=0.5, gaf_mach=0.5, altitude_m=0.0, speed_m_s=20.0, density_kg_m3=1.2,
+                             factors={}, pk=pk, rfa_used=True, matched_index=1)
+
+
+def test_mechanism_names_the_branch_unstable_from_the_first_speed():
+    r = _synthetic_matched(0.02)            # branch 1 unstable from the first speed, before branch 0 crosses
+    assert r.flutter_speed_m_s == 10.0 and r.margin == pytest.approx(-0.5)
+    m = r.mechanism()
+    assert m == {"mode": "b 30 Hz", "speed_m_s": 10.0, "frequency_hz": 30.0, "from_first_speed": True}
+    d = r.summary(vg_table=False)
+    assert d["flutter_mechanism"] == m and d["flutter_frequency_hz"] == 30.0
+    r = _synthetic_matched(-0.02)           # branch 1 stable: the first crossing (branch 0) is the mechanism
+    assert r.flutter_speed_m_s == 26.7
+    assert r.mechanism() == {"mode": "a 20 Hz", "speed_m_s": 26.7, "frequency_hz": 20.0, "from_first_speed": False}
+    assert r.summary(vg_table=False)["flutter_frequency_hz"] == 20.0
+
+
 def test_envelope_map_base_factors(bush):
     d = fm.envelope_map(bush, "elevator", 0.0, points=[(0.5, 0.0)], base_factors={"rudder": 30.0})
     assert d["base_factors"] == {"rudder": 30.0}
