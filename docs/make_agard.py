@@ -17,8 +17,8 @@ from scipy.linalg import eigh  # noqa: E402
 import models  # noqa: E402
 from freeplay_app.validation_agard import (B_S, MASS_FROM_MU_KG, OMEGA_ALPHA, SLUG_FT3,  # noqa: E402
                                            agard_flutter_point, frustum_volume_m3)
-from models.agard import (EXPERIMENT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS, THESIS_FREE_HZ,  # noqa: E402
-                          THESIS_NOMINAL_HZ, build_structure, fictitious_mass_check)
+from models.agard import (EXPERIMENT, LCO_DEFAULT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS,  # noqa: E402
+                          THESIS_FREE_HZ, THESIS_NOMINAL_HZ, build_structure, fictitious_mass_check)
 from models.agard.aero import AGARD_K, MAX_ASPECT, N_CHORD, agard_gaf_table, agard_grid  # noqa: E402
 from models.agard.fe_check import fe_plate_frequencies  # noqa: E402
 from models.agard.plate import AgardGeometry, AgardMaterial, build_ritz_plate, thickness_ratio  # noqa: E402
@@ -31,6 +31,8 @@ DOCS = Path(__file__).parent
 IMG = DOCS / "img"
 ZONA6 = {0.678: 0.4259, 0.901: 0.3689}
 DIST = Disturbance("hinge", np.deg2rad(4.0))
+LCO_DURATION_S = 30.0     # exact propagator: the window's LCOs settle in 10-20 s
+RK_DURATION_S = 4.0       # the RK cross-check (about 2 s of CPU per simulated second)
 REF = np.array(REFERENCE_CLAMPED_HZ)
 THESIS_NASTRAN_MASS_KG = 1.68      # thesis 3.2.2: "The total mass of the wing is 1.68 kg"
 
@@ -97,7 +99,7 @@ def lco_figure(runs):
         ax.axhspan(-0.5, 0.5, color="k", alpha=0.08)
         ax.set_ylabel("root θ [deg]")
         ax.set_title(f"{label}: {st.metrics.status}", fontsize=8)
-        ax.set_ylim(-6, 6)
+        ax.set_ylim(-25, 25)
     np.atleast_1d(axs)[-1].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(IMG / "agard_lco.png", dpi=100)
@@ -129,7 +131,7 @@ def fsi_of(model, mach):
 
 def unstable_intervals(m, rfa, rho, ratio, vmax=500.0):
     """Speed intervals [m/s] where the RFA state-space model at stiffness ×ratio is unstable."""
-    cr = statespace_flutter(m, rfa, rho, np.linspace(20.0, vmax, 97), [ratio])
+    cr = statespace_flutter(m, rfa, rho, np.arange(20.0, vmax + 0.01, 1.0), [ratio])
     out, start = [], None
     for c in cr:
         if c.onset:
@@ -140,6 +142,27 @@ def unstable_intervals(m, rfa, rho, ratio, vmax=500.0):
     if start is not None:
         out.append((start.speed_m_s, np.inf, start.frequency_hz))
     return out
+
+
+def lco_windows(m, rfa, rho, speeds=np.arange(100.0, 450.01, 1.0)):
+    """Speed intervals [m/s] (on the grid) where the free root flutters and the nominal root is stable."""
+    ok = np.array([max_growth_rate(m, rfa, rho, v, [0.0])[0] > 0 > max_growth_rate(m, rfa, rho, v, [1.0])[0]
+                   for v in speeds])
+    out, i = [], 0
+    while i < len(speeds):
+        if ok[i]:
+            j = i
+            while j + 1 < len(speeds) and ok[j + 1]:
+                j += 1
+            out.append((speeds[i], speeds[j]))
+            i = j + 1
+        else:
+            i += 1
+    return out
+
+
+def fmt_windows(w):
+    return ", ".join(f"{a:.0f}" if a == b else f"{a:.0f}-{b:.0f}" for a, b in w) or "none"
 
 
 def fmt_intervals(iv):
@@ -408,21 +431,41 @@ def main():
     out += ["", "## Root freeplay ±0.5°, initial root rotation 4°", "",
             "**Where our model can have a freeplay LCO** (Kholodar: the free-root system flutters and the",
             "nominal one does not; the equivalent stiffness then settles where the system is neutrally stable).",
-            "Unstable speed intervals of the RFA state-space model, 20-500 m/s:", "",
+            "Unstable speed intervals of the RFA state-space model, 20-500 m/s (1 m/s grid, bisection-refined):", "",
             "| Mach | ρ (kg/m³) | nominal root (×1) | free root (×0) |", "|---|---|---|---|"]
     rfas = {}
     for c in THESIS_CONDITIONS:
         rfas[c["mach"]] = rfa = prepare_rfa(m, c["mach"])
         out.append(f"| {c['mach']} | {c['density_kg_m3']} | {fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 1.0))} | "
                    f"{fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 0.0))} |")
-    out += ["", f"The all-movable tables are on the {agard_grid(g, max_aspect=1.0).n // 2 // N_CHORD}-strip "
-            "lattice this study was made on (`models.agard.aero.LATTICE`), not on the",
-            "55-strip lattice of the clamped wing: on the finer lattice (computed once, issue 7) the M 0.678,",
-            "ρ 0.15 intervals become nominal 154.5-266.9 (36.9 Hz) and 271.3-… (93.3 Hz), free 250.5-… (18.9 Hz),",
-            "i.e. the window of the LCO below narrows to 267-271 m/s, and at the thesis's speed the nominal",
-            "root's growth rate rises from +1.2 to +3.0 1/s. The LCO",
-            "results below are therefore sensitive to the aerodynamic discretization at the level of a few",
-            "m/s in the window edges; redoing this study on the finer lattice is open.", ""]
+    out += ["", f"Since issue 7 the all-movable tables are on the clamped wing's converged lattice ({N_CHORD} × "
+            f"{agard_grid(g).n // 2 // N_CHORD} boxes per half, `models.agard.aero.LATTICE`). The root-freeplay",
+            "results depend on it more than the clamped flutter speed does: the LCO window is the narrow speed",
+            "range between the end of one nominal-root instability and the start of the next, and those edges move",
+            "with the lattice (M 0.678, ρ 0.15 kg/m³, the same structure and RFA order, only the strips changed):", "",
+            "| strips per half | nominal root (×1) | free root (×0) | LCO window (m/s) |", "|---|---|---|---|"]
+    s_am = build_structure("all-movable", n_modes=10)
+    for asp in (1.0, 0.5, MAX_ASPECT):
+        gr = agard_grid(g, n_chord=N_CHORD, max_aspect=asp)
+        if asp == MAX_ASPECT:
+            ml, rl = m, rfas[0.678]
+        else:
+            ql = agard_gaf_table(s_am, (0.678,), AGARD_K, gr)
+            ml = dataclasses.replace(m, gaf=GafTable(mach=np.array([0.678]), k=np.array(AGARD_K), q=ql,
+                                                     ref_chord_m=g.root_chord_m))
+            rl = prepare_rfa(ml, 0.678)
+        wl = lco_windows(ml, rl, 0.15)
+        out.append(f"| {gr.n // 2 // N_CHORD} | {fmt_intervals(unstable_intervals(ml, rl, 0.15, 1.0))} | "
+                   f"{fmt_intervals(unstable_intervals(ml, rl, 0.15, 0.0))} | {fmt_windows(wl)} |")
+    out += ["", "Until issue 7 the study was made on 14 strips (the first row); its 19-21 Hz LCO of small amplitude at",
+            "250-270 m/s is gone on the converged lattice, where 250-267 m/s is inside the nominal-root flutter.", ""]
+    # where the LCO lives: the linear criterion over density
+    dens = (0.1, 0.13, 0.14, 0.15, 0.175, 0.2, 0.23, 0.25, 0.3)
+    out += ["**Where the LCO lives.** Speeds (1 m/s grid, 100-450 m/s) where the free root flutters and the nominal",
+            "root is stable, over density (the speed is swept at the Mach of the GAF table, as for the clamped wing):", "",
+            "| Mach | " + " | ".join(f"ρ {r:g}" for r in dens) + " |", "|---|" + "---|" * len(dens)]
+    for c in THESIS_CONDITIONS:
+        out.append(f"| {c['mach']} | " + " | ".join(fmt_windows(lco_windows(m, rfas[c['mach']], r)) for r in dens) + " |")
     out += ["", "At the thesis's speeds, over density (largest growth rate, 1/s; + = unstable):", "",
             "| Mach, V (m/s) | " + " | ".join(f"ρ {r:g}" for r in (0.02, 0.037, 0.075, 0.1, 0.15, 0.2, 0.25)) + " |",
             "|---|" + "---|" * 7]
@@ -434,8 +477,10 @@ def main():
             cells.append(f"{g1:+.1f} / {g0:+.1f}" + (" **LCO**" if g0 > 0 > g1 else ""))
         out.append(f"| {c['mach']}, {c['speed_m_s']} | " + " | ".join(cells) + " |")
     out += ["", "(entries: nominal / free.)", "",
-            "Time domain, 4 s: equivalent stiffness with the exact piecewise-affine propagator (status,",
-            "amplitude, frequency); the agreement column compares the equivalent-stiffness history integrated",
+            f"Time domain, {LCO_DURATION_S:g} s (the LCOs inside the window take 10-20 s to settle: the nominal root is",
+            "only just stable there): equivalent stiffness with the exact piecewise-affine propagator (status,",
+            "amplitude and frequency over the run's settled window); the agreement column compares, over the first",
+            f"{RK_DURATION_S:g} s, the equivalent-stiffness history integrated",
             "by RK (`solve_ivp` DOP853, rtol 1e-10, events at the gap edges) with the offset-moment history",
             "of the exact propagator (with the exact propagator the two formulations give identical histories:",
             "the same affine pieces). Describing function at the same point:", "",
@@ -443,30 +488,42 @@ def main():
             "max abs(Δθ)/max abs(θ), eq. stiffness (RK) vs offset moment (exact) | describing function |",
             "|---|---|---|---|---|---|---|---|---|"]
     cases = [(c["mach"], c["density_kg_m3"], c["speed_m_s"], "thesis condition") for c in THESIS_CONDITIONS]
-    cases += [(0.678, 0.15, v, "in our window") for v in (250.0, 260.0, 270.0)]
+    cases += [(0.678, 0.15, 260.0, "both roots flutter")]
+    cases += [(0.678, 0.15, v, "in our window") for v in (268.0, LCO_DEFAULT["speed_m_s"], 270.0)]
     cases += [(0.678, 0.2, 231.3, "thesis speed, ρ in our window")]
-    runs = []
+    runs, df_err, lco_amp = [], [], []
     for mach, rho, v, why in cases:
         rfa = rfas[mach]
         g1 = max_growth_rate(m, rfa, rho, v, [1.0])[0]
         g0 = max_growth_rate(m, rfa, rho, v, [0.0])[0]
-        es = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=4.0)
-        om = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=4.0,
+        es = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=LCO_DURATION_S)
+        om = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=LCO_DURATION_S,
                      formulation="offset-moment")
-        rk = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=4.0, integrator="rk")
         same = float(np.abs(es.result.hinge[0] - om.result.hinge[0]).max())
         assert same <= 1e-12 * np.abs(om.result.hinge[0]).max(), same
-        diff = float(np.abs(rk.result.hinge[0] - om.result.hinge[0]).max() / np.abs(om.result.hinge[0]).max())
-        fq = "—" if es.metrics.status == "decays" else f"{es.metrics.frequency_hz:.2f}"
+        om4 = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S,
+                      formulation="offset-moment")
+        rk = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S, integrator="rk")
+        diff = float(np.abs(rk.result.hinge[0] - om4.result.hinge[0]).max() / np.abs(om4.result.hinge[0]).max())
+        fq = "—" if es.metrics.status == "decays" or not np.isfinite(es.metrics.frequency_hz) else f"{es.metrics.frequency_hz:.2f}"
         df = describing_function_curve(m, [v], density_kg_m3=rho, mach=mach)
         dfs = "; ".join(f"{np.rad2deg(q.amplitude_rad):.2f}° @ {q.frequency_hz:.1f} Hz {'stable' if q.stable else 'unstable'}"
                         for q in df.points) or "none"
+        if es.metrics.status.startswith("lco") and df.stable_points():
+            a_df = min((q.amplitude_rad for q in df.stable_points()), key=lambda a: abs(a - es.metrics.amplitude_rad))
+            df_err.append(abs(a_df / es.metrics.amplitude_rad - 1))
+            lco_amp.append(float(np.rad2deg(es.metrics.amplitude_rad)))
         out.append(f"| {mach} | {rho} | {v:g} ({why}) | {'flutters' if g1 > 0 else 'stable'} / "
                    f"{'flutters' if g0 > 0 else 'stable'} | {es.metrics.status} | "
                    f"{np.rad2deg(es.metrics.amplitude_rad):.3f} | {fq} | {diff:.1e} | {dfs} |")
-        if why != "in our window" or v == 260.0:
+        if why != "in our window" or v == LCO_DEFAULT["speed_m_s"]:
             runs.append((f"M {mach}, ρ {rho}, V {v:g} m/s", es))
     lco_figure(runs)
+    th = {c["mach"]: c for c in THESIS_CONDITIONS}
+    dfu = {}
+    for mach in th:
+        d_ = describing_function_curve(m, [th[mach]["speed_m_s"]], density_kg_m3=th[mach]["density_kg_m3"], mach=mach)
+        dfu[mach] = ", ".join(f"{np.rad2deg(q.amplitude_rad):.2f}°" for q in d_.points if not q.stable) or "none"
     out += ["", "![LCO](img/agard_lco.png)", "",
             "**What we can and cannot compare with the thesis (Figs 3.20-3.21).** The thesis shows an LCO of",
             "the root rotation at M 0.678 (ρ 0.15, 231.3 m/s) and at M 0.954 (ρ 0.037, 307.2 m/s), in",
@@ -474,22 +531,33 @@ def main():
             "number to compare. On our model neither thesis condition satisfies Kholodar's criterion: there the",
             "nominal root (a 36-37 Hz pitch-torsion coalescence of modes 2-3, which the soft 1e3 N·m/rad spring",
             "allows) flutters and the free root does not, so there is no LCO: the describing function has only",
-            "an unstable branch (table: 0.91° at M 0.678, 1.40° at M 0.954). Smaller motions decay into the gap;",
+            f"an unstable branch (table: {dfu[0.678]} at M 0.678, {dfu[0.954]} at M 0.954). Smaller motions decay into the gap;",
             "larger ones grow into the nominal-root flutter, and the 4° root rotation (a static shape under a",
             "root moment, which excites the 33-37 Hz mode) is above that branch, so the run diverges (stopped at",
-            "its divergence bound).",
-            "At M 0.678 our model has the thesis's phenomenon in a window: at ρ 0.15 between the free-root",
-            "flutter onset and the return of the nominal-root flutter (table above), and at the thesis's own",
-            "speed at ρ = 0.2 kg/m³. There a root-rotation LCO at about 19-21 Hz whose amplitude grows with",
-            "speed appears, the two formulations agree to solver tolerance, and the describing function's",
-            "stable branch gives the amplitude of the periodic cases to 3 %. At M 0.954 our model has no",
-            "window at any density (the nominal-root 36.6 Hz flutter always precedes the free-root flutter;",
-            "and a linear panel method misses the transonic dip the thesis's ZTRAN captures), so the M 0.954",
-            "case cannot be reproduced. What can be compared is qualitative: an LCO of the root rotation,",
-            "at a frequency well below the nominal model's first elastic mode, bounded at one to seven times",
-            "the freeplay. Why the boundaries sit elsewhere than in the thesis's model: our torsion is 4 % stiff",
-            "and our nominal modes 3-7 % above its Table 3.3, its pivot node is not given in numbers, and its",
-            "transonic aerodynamics (ZTRAN) differ from our doublet lattice."]
+            "its divergence bound).", "",
+            "Our model has a root-freeplay LCO only at higher densities than the thesis's (the density table): at",
+            "M 0.678 from about ρ 0.14 kg/m³, in a window that is a few m/s wide at the thesis's ρ 0.15",
+            "(between the end of the nominal-root 36.9 Hz instability and the start of a 93 Hz one) and widens and",
+            "moves to lower speeds as the density rises (it contains the thesis's 231.3 m/s at ρ 0.2); at M 0.954",
+            "only from about ρ 0.23 kg/m³, six times the thesis's density. Inside the window the free",
+            "root flutters (18.9 Hz) but the LCO is not at that frequency: it is a 35 Hz oscillation of the",
+            "nominal-root pitch-torsion mode, with the gap making the root just soft enough on average for that",
+            f"only-just-stable mode to be neutrally stable. Its amplitude is large ({min(lco_amp):.0f}-{max(lco_amp):.0f}° in the table, "
+            f"{min(lco_amp) / 0.5:.0f}-{max(lco_amp) / 0.5:.0f} times",
+            "the freeplay, far outside the small-disturbance range of the linear aerodynamics) and falls with",
+            "speed across the window; the two formulations agree to solver tolerance, and the",
+            f"describing function's stable branch gives the settled amplitude to {100 * max(df_err):.0f} %."
+            if df_err else "(no LCO in the time-domain cases).",
+            "The app's and the CLI test's default AGARD point (`models.agard.LCO_DEFAULT`, "
+            f"M {LCO_DEFAULT['mach']}, ρ {LCO_DEFAULT['density_kg_m3']}, {LCO_DEFAULT['speed_m_s']:g} m/s) is the middle of",
+            "the window at the thesis's density; the thesis's own conditions are kept in the tables above.", "",
+            "What can be compared is qualitative at best: a bounded LCO of the root rotation, sustained by the",
+            "freeplay, exists on our model, but not at the thesis's conditions (the thesis gives no LCO amplitude",
+            "or frequency in numbers). Why the boundaries sit elsewhere than",
+            "in the thesis's model: the window is bounded by two nominal-root instabilities that the lattice",
+            "alone moves by up to 22 m/s (the lattice table), our torsion is 4 % stiff and our nominal modes 3-7 %",
+            "above its Table 3.3, its pivot node is not given in numbers, and its transonic aerodynamics (ZTRAN)",
+            "differ from our doublet lattice (which misses the transonic dip at M 0.954)."]
     (DOCS / "agard.md").write_text("\n".join(out) + "\n")
     print("wrote docs/agard.md")
 

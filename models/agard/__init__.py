@@ -177,13 +177,18 @@ from pathlib import Path  # noqa: E402
 
 from solver.model import GafTable, ModalModel  # noqa: E402
 
-__all__ += ["build_agard", "gaf_key", "gaf_fingerprint", "FINGERPRINT_TOL", "THESIS_CONDITIONS", "EXPERIMENT",
-            "DATA_DIR"]
+__all__ += ["build_agard", "gaf_key", "gaf_fingerprint", "FINGERPRINT_TOL", "THESIS_CONDITIONS", "LCO_DEFAULT",
+            "EXPERIMENT", "DATA_DIR"]
 
 DATA_DIR = Path(__file__).parent / "data"
 #: The thesis's LCO conditions (thesis Tables 3.4-3.5): Mach, density [kg/m³], speed [m/s]
 THESIS_CONDITIONS = ({"mach": 0.678, "density_kg_m3": 0.15, "speed_m_s": 231.3},
                      {"mach": 0.954, "density_kg_m3": 0.037, "speed_m_s": 307.2})
+#: Default (app, CLI) point of the all-movable wing: the middle of our model's LCO window at the thesis's
+#: M 0.678, ρ 0.15 kg/m³ (nominal root stable 266.9-271.3 m/s, free root unstable above 250.5 m/s on the
+#: 55-strip lattice; a settled 35 Hz root-rotation LCO, ``docs/agard.md``).  The thesis's own 231.3 m/s
+#: is not an LCO on this model (its nominal root flutters there) and stays in ``meta["conditions"]``.
+LCO_DEFAULT = {"mach": 0.678, "density_kg_m3": 0.15, "speed_m_s": 269.0}
 #: Experimental flutter points in air (facts §2): Mach → (ρ [slug/ft³], V [ft/s], μ, FSI, ω_f/ω_α)
 EXPERIMENT = {0.499: (8.30e-4, 565.8, 33.465, 0.4459, 0.5353), 0.678: (4.04e-4, 759.1, 68.753, 0.4174, 0.4722),
               0.901: (1.93e-4, 973.4, 143.920, 0.3700, 0.4225), 0.954: (1.23e-4, 1008.4, 225.820, 0.3059, 0.3807)}
@@ -263,7 +268,7 @@ def build_agard(variant: str = "all-movable", freeplay_deg: float = 0.5, n_chord
         q = agard_gaf_table(s, AGARD_MACH, AGARD_K, grid)
     gaf = GafTable(mach=np.array(AGARD_MACH), k=np.array(AGARD_K), q=q, ref_chord_m=s.plate.geometry.root_chord_m)
     meta = dict(s.meta)
-    cond = THESIS_CONDITIONS[0]
+    cond = LCO_DEFAULT if variant == "all-movable" else THESIS_CONDITIONS[0]
     meta.update({
         "density_kg_m3": cond["density_kg_m3"], "default_speed_m_s": cond["speed_m_s"], "default_mach": cond["mach"],
         "speed_range_m_s": [20.0, 400.0], "conditions": list(THESIS_CONDITIONS),

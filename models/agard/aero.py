@@ -36,13 +36,12 @@ AGARD_MACH = (0.499, 0.678, 0.901, 0.954)
 AGARD_K = (0.0, 0.02, 0.05, 0.08, 0.11, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.3, 1.6)
 #: Boxes per chord of the shipped tables
 N_CHORD = 10
-#: Strip width / box chord of the clamped wing's tables (55 strips per half; see the module doc)
+#: Strip width / box chord of the shipped tables (55 strips per half; see the module doc)
 MAX_ASPECT = 0.25
-#: (boxes per chord, strip width / box chord) of each variant's shipped table.  The all-movable wing stays
-#: on the 14-strip lattice its LCO study (``docs/agard.md``) was made on: on the 55-strip lattice its
-#: stability boundaries at M 0.678, ρ 0.15 kg/m³ move by 5-20 m/s and the LCO window narrows to a few m/s
-#: (issue 7, documented there); that study is to be redone before its table is refined.
-LATTICE = {"clamped": (N_CHORD, MAX_ASPECT), "all-movable": (N_CHORD, 1.0)}
+#: (boxes per chord, strip width / box chord) of each variant's shipped table: one converged lattice for
+#: both (issue 7).  The all-movable wing was on 14 strips before; there its LCO window at M 0.678,
+#: ρ 0.15 kg/m³ was 246-272 m/s, on this lattice it is 267-271 m/s (``docs/agard.md``)
+LATTICE = {"clamped": (N_CHORD, MAX_ASPECT), "all-movable": (N_CHORD, MAX_ASPECT)}
 
 
 def agard_grid(geometry: AgardGeometry | None = None, n_chord: int = N_CHORD, max_aspect: float = MAX_ASPECT):

@@ -40,7 +40,11 @@ __all__ = ["AgardGeometry", "AgardMaterial", "NACA65A010_ORDINATES", "thickness_
            "build_ritz_plate"]
 
 #: NACA 65A010 half-thickness ordinates, (x/c %, y/c %) — Abbott & von Doenhoff, Theory of Wing
-#: Sections (1959), appendix; the 65A004 ordinates are 0.4 times these.
+#: Sections (1959), appendix; the 65A004 ordinates are 0.4 times these.  Checked (issue 7) against the
+#: 65A010 recomputed by the NASA TM-4741 (Ladson et al. 1996) program as tabulated by PDAS ("Appendix I -
+#: Profiles"): equal within 0.011 % chord at 0.5-1.25 % chord (where TM-4741 says the program departs
+#: from the published 6A-series ordinates) and 0.007 % elsewhere, apart from the published finite
+#: trailing edge (0.021 %, closed in the program); the modes move by < 0.02 % with those ordinates.
 NACA65A010_ORDINATES = np.array([
     [0.0, 0.0], [0.5, 0.765], [0.75, 0.928], [1.25, 1.183], [2.5, 1.623], [5.0, 2.182], [7.5, 2.650],
     [10.0, 3.040], [15.0, 3.658], [20.0, 4.127], [25.0, 4.483], [30.0, 4.742], [35.0, 4.912], [40.0, 4.995],

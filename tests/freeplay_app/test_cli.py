@@ -70,7 +70,8 @@ def test_agard_flutter_and_lco():
     d = json.loads(run("flutter", "--model", "agard-clamped", "--mach", "0.678", "--density", "0.2082",
                        "--speeds", "100:450:5", "--json").stdout)
     assert 200 < d["flutter_speed_m_s"] < 300
-    p = run("lco", "--model", "agard", "--mach", "0.678", "--density", "0.15", "--speed", "260", "--freeplay-deg",
+    # the middle of our model's LCO window at the thesis's density (models.agard.LCO_DEFAULT, docs/agard.md)
+    p = run("lco", "--model", "agard", "--mach", "0.678", "--density", "0.15", "--speed", "269", "--freeplay-deg",
             "0.5", "--disturbance", "hinge", "--disturbance-amplitude", "4", "--duration", "2", "--json")
     d = json.loads(p.stdout)
     assert d["status"].startswith("lco") and d["allowable_freeplay_deg"] is None and d["mach"] == 0.678

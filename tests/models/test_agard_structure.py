@@ -166,3 +166,18 @@ def test_gaf_fingerprint_tolerates_rounding_and_sees_changes():
     assert np.max(np.abs(A.gaf_fingerprint(near, AGARD_MACH, AGARD_K, grid) - fp)) < A.FINGERPRINT_TOL
     flipped = replace(s, phi=s.phi * np.array([1, -1, 1, 1, 1, 1]))
     assert np.max(np.abs(A.gaf_fingerprint(flipped, AGARD_MACH, AGARD_K, grid) - fp)) > 100 * A.FINGERPRINT_TOL
+
+
+def test_one_lattice_for_both_variants_and_the_default_point_is_in_the_lco_window():
+    # issue 7: the all-movable wing is on the clamped wing's converged lattice, and its default (app, CLI) point
+    # satisfies Kholodar's criterion there (free root flutters, nominal root stable; docs/agard.md)
+    from models.agard import LCO_DEFAULT, build_agard
+    from models.agard.aero import LATTICE
+    from solver.pk import max_growth_rate
+    from solver.study import prepare_rfa
+    assert LATTICE["all-movable"] == LATTICE["clamped"]
+    m = build_agard("all-movable", allow_compute=False)
+    assert m.meta["default_speed_m_s"] == LCO_DEFAULT["speed_m_s"]
+    rfa = prepare_rfa(m, LCO_DEFAULT["mach"])
+    rho, v = LCO_DEFAULT["density_kg_m3"], LCO_DEFAULT["speed_m_s"]
+    assert max_growth_rate(m, rfa, rho, v, [0.0])[0] > 0 > max_growth_rate(m, rfa, rho, v, [1.0])[0]
