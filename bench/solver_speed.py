@@ -79,8 +79,8 @@ def run(repeats: int = 7, baseline_repeats: int = 2, aircraft: bool = True) -> d
     cases = [_case(f"airfoil-{v:g}", assemble_state_space(m, rfa, 1.225, v), DISTURBANCE, 5.0, repeats,
                    baseline_repeats) for v in CASES]
     if aircraft:
-        # the aircraft baseline takes 5-7 s per run (one BLAS thread): one run (its noise is small relative to it)
-        cases.append(_aircraft_case(max(2, repeats // 3), 1))
+        # best of ``repeats`` runs of ours (≈ 60 ms each) against the best of two baseline runs (≈ 4 s each)
+        cases.append(_aircraft_case(repeats, 2))
     return {"cases": cases, "simulated_s": 5.0, "aircraft_simulated_s": AIRCRAFT["duration_s"], "dt_s": 1e-3,
             "baseline": "solve_ivp RK45 + events, rtol 1e-8, atol 1e-10",
             "reference": "solve_ivp DOP853 + events, rtol 1e-13, atol 1e-15, first 0.5 s"}

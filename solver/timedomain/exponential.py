@@ -71,12 +71,16 @@ class EdgeSearchError(RuntimeError):
     """The crossing of a freeplay edge could not be located on the solution (the caller falls back to RK)."""
 
 
-#: Default longest step [s].
-DEFAULT_MAX_STEP = 2e-4
+#: Default longest step [s] (4 steps per 1 ms output sample).  Hinge-rotation error over 1 s against
+#: DOP853 at rtol 1e-12 on the VLA actuator model (elevator, rudder, left aileron, all surfaces; M 0.3 /
+#: 15,000 ft, M 0.5 / 0 ft, M 0.9 / 5,000 ft): ≤ 6.6e-10 of the amplitude, below RK45 at rtol 1e-8 on every
+#: case (1.6e-10 … 4.5e-6); 2e-4 s gave ≤ 4.1e-10 for 25 % more steps, 1/3000 s up to 1.3e-8 (above RK45 on
+#: the aileron).  The error falls about as h⁹.
+DEFAULT_MAX_STEP = 2.5e-4
 #: Default number of Gauss–Lobatto collocation nodes (order 2·nodes − 2).
 DEFAULT_NODES = 7
 LADDER = 16              # step lengths h, h/2, … h/2^15 tabulated per reference (arbitrary cuts = sums of them)
-CHUNK = 256               # columns per real matrix product when the states are rebuilt
+CHUNK = 256               # samples per real matrix product when the states are rebuilt
 
 # status codes of the compiled loop
 _DONE, _CROSSING, _DIVERGED, _SEARCH_FAILED, _MAX_SWITCHES, _DIVERGED_AT_SWITCH = 0, 1, 2, 3, 4, 5
@@ -774,7 +778,7 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
             k += 1
             tc = t[k]
             for i in range(nh):
-                z_out[i, k] = z[i]
+                z_out[k, i] = z[i]
             rid_out[k] = rid
             # divergence checks on the sample (hinges, then a bound on max |ξ|)
             bad = False
@@ -828,21 +832,17 @@ class _Reference:
     """Eigen-decomposition and tables of one reference matrix A_ref (one per distinct ρ vector)."""
 
     def __init__(self, a, rows_nl, rows_s, rows_all, b_dir, f, n, h_std, c, lmat):
-        lam, vec, vinv, cond = diagonalize(a)
-        # keep one of each conjugate pair: x = Re(Σ_kept wt_i v_i z_i), wt = 2 on pairs, 1 on real modes
-        real = lam.imag == 0.0
-        up = lam.imag > 0.0
-        if np.count_nonzero(up) != np.count_nonzero(lam.imag < 0.0):
-            raise NotDiagonalizableError("eigenvalues not in conjugate pairs")
-        keep = real | up
-        wt = np.where(up[keep], 2.0, 1.0)
+        # one of each conjugate pair: x = Re(vw z), z = vinv x (weight 2 on pairs in vw)
+        lam, vw, vinv, cond = diagonalize(a)
         self.cond = float(cond)
-        self.lam = np.ascontiguousarray(lam[keep])
-        self.vw = vec[:, keep] * wt                                  # x = Re(vw z)
-        self.vinv = np.ascontiguousarray(vinv[keep])                 # z = vinv x
+        self.lam = np.ascontiguousarray(lam)
+        self.vw = vw
+        self.vinv = np.ascontiguousarray(vinv)
         # x = Re(vw z) = [Re vw, −Im vw] [Re z; Im z]; the real modes have Im z = 0 (dropped)
         self.cplx = np.flatnonzero(self.lam.imag != 0.0)
-        self.re_v = np.ascontiguousarray(np.hstack([self.vw.real, -self.vw.imag[:, self.cplx]]))
+        # x rows from z rows: x = Re z @ re_rows + Im z[cplx] @ im_rows
+        self.re_rows = np.ascontiguousarray(self.vw.real.T)
+        self.im_rows = np.ascontiguousarray(-self.vw.imag[:, self.cplx].T)
         self.g = np.ascontiguousarray(self.vinv @ f)
         self.w = np.ascontiguousarray((self.vinv @ b_dir).reshape(self.lam.size, b_dir.shape[1]))
         rr = np.vstack([rows_nl, rows_s]).reshape(-1, a.shape[0])
@@ -994,8 +994,9 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
             ref_of[rho] = len(refs) - 1
         return ref_of[rho]
 
-    run = ExponentialRun(t=t, x=np.empty((ns, nt)))
-    run.x[:, 0] = x0
+    x_rows = np.empty((nt, ns))                  # states by sample; run.x is its transpose (a view)
+    x_rows[0] = x0
+    run = ExponentialRun(t=t, x=x_rows.T)
     d0 = rows @ x0
     if np.any(np.abs(d0) > hinge_bound) or np.max(np.abs(x0[:n]), initial=0.0) > state_bound:
         run.diverged_at = float(t[0])
@@ -1006,8 +1007,8 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
     rid = reference(reg)
     ref = refs[rid]
     z = np.ascontiguousarray(ref.to_modal(x0))
-    z_out = np.empty((ns, nt), complex)
-    z_out[:ref.lam.size, 0] = z
+    z_out = np.empty((nt, ns), complex)          # by sample (rows: sequential writes in the loop)
+    z_out[0, :ref.lam.size] = z
     rid_out = np.zeros(nt, dtype=np.int64)
     ist = np.zeros(8, dtype=np.int64)
     fst = np.array([float(t[0]), 0.0])
@@ -1061,15 +1062,16 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
     run.n_steps = int(ist[5])
     run.newton_failures = int(ist[6])
     run.n_references = len(refs)
-    # states on the grid: one real product per reference, in column chunks
+    # states on the grid: blocks of CHUNK samples, one pair of real products per reference in a block
     kk = k_end + 1
-    for r_id, rf in enumerate(refs):
-        idx = np.flatnonzero(rid_out[1:kk] == r_id) + 1
-        nh = rf.lam.size
-        for b in range(0, idx.size, CHUNK):
-            ii = idx[b:b + CHUNK]
-            zz = z_out[:nh, ii]
-            run.x[:, ii] = rf.re_v @ np.vstack([zz.real, zz.imag[rf.cplx]])
+    for b in range(1, kk, CHUNK):
+        e = min(b + CHUNK, kk)
+        ids = np.unique(rid_out[b:e])
+        for r_id in ids:
+            rf = refs[r_id]
+            sel = slice(b, e) if ids.size == 1 else np.flatnonzero(rid_out[b:e] == r_id) + b
+            zz = z_out[sel, :rf.lam.size]
+            x_rows[sel] = zz.real @ rf.re_rows + zz.imag[:, rf.cplx] @ rf.im_rows
     if kk < nt:
         run.t, run.x = t[:kk], run.x[:, :kk]
     if run.diverged_at is None and run.x.shape[1] > 1:

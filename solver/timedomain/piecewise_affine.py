@@ -50,47 +50,82 @@ class NotDiagonalizableError(RuntimeError):
 
 
 def diagonalize(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """A = V Λ V⁻¹ of a real square matrix: (λ, V, V⁻¹) complex and the 1-norm condition of V.
+    """A = V Λ V⁻¹ of a real square matrix, one mode of each complex-conjugate pair kept.
+
+    A real state is ``x = Re(vw @ z)`` with ``z = vinv @ x``: ``lam`` and the
+    columns of ``vw`` / rows of ``vinv`` are the real eigenvalues and the
+    eigenvalues with Im λ > 0; ``vw`` carries the weight 2 of a pair (its
+    conjugate is the dropped mode).  The inverse is taken of the *real*
+    eigenvector basis [v (real λ), Re v, Im v (pairs)], a real N × N matrix
+    (a quarter of the work of the complex inverse): with x = Re v·a + Im v·b
+    on a pair, z = (a − i b)/2.  Every modal loop over the kept modes is half
+    as long as over all of them.
+
+    Returns
+    -------
+    lam : (M,) complex  kept eigenvalues [1/s] (M = real modes + pairs)
+    vw : (N, M) complex  weighted eigenvectors
+    vinv : (M, N) complex  the kept rows of V⁻¹
+    cond : float  1-norm condition number of the real eigenvector basis
 
     Raises
     ------
     NotDiagonalizableError
-        V singular, or its condition number not finite or above :data:`MAX_CONDITION`.
+        Eigenvalues not in conjugate pairs, the basis singular, or its
+        condition number not finite or above :data:`MAX_CONDITION`.
     """
     lam, vec = np.linalg.eig(a)
     lam, vec = lam.astype(complex), vec.astype(complex)   # eig returns real arrays for real spectra
+    up, real = lam.imag > 0.0, lam.imag == 0.0
+    if np.count_nonzero(up) != np.count_nonzero(lam.imag < 0.0):
+        raise NotDiagonalizableError("eigenvalues not in conjugate pairs")
+    keep = real | up
+    lam_k, v_k, pair = lam[keep], vec[:, keep], up[keep]
+    # real basis: one column per real mode, two (Re v, Im v) per pair
+    col = np.cumsum(np.where(pair, 2, 1)) - np.where(pair, 2, 1)      # first column of each kept mode
+    basis = np.empty(a.shape, float)
+    basis[:, col] = v_k.real
+    basis[:, col[pair] + 1] = v_k[:, pair].imag
     try:
-        vinv = np.linalg.inv(vec)
+        rinv = np.linalg.inv(basis)
     except np.linalg.LinAlgError as exc:
         raise NotDiagonalizableError(f"singular eigenvector matrix ({exc})") from None
-    cond = float(np.linalg.norm(vec, 1) * np.linalg.norm(vinv, 1))
+    cond = float(np.linalg.norm(basis, 1) * np.linalg.norm(rinv, 1))
     if not np.isfinite(cond) or cond > MAX_CONDITION:
         raise NotDiagonalizableError(f"eigenvector condition number {cond:.3g} > {MAX_CONDITION:g}")
-    return lam, vec, vinv, cond
+    vinv = rinv[col].astype(complex)
+    vinv[pair] = 0.5 * (rinv[col[pair]] - 1j * rinv[col[pair] + 1])
+    vw = v_k * np.where(pair, 2.0, 1.0)
+    return lam_k, vw, vinv, cond
 
 
 class _Decomposition:
-    """A = V Λ V⁻¹ of one state matrix, shared by the regions that have it.
+    """A = V Λ V⁻¹ of one state matrix, shared by the regions that have it (:func:`diagonalize`).
 
     Attributes
     ----------
     a : (N, N) float  the matrix (kept to check that a region really shares it)
-    lam : (N,) complex  eigenvalues [1/s], exactly 0 on the zero modes
-    vec, vinv : (N, N) complex  eigenvectors and their inverse
-    zero : (N,) bool  the zero modes
-    re_vt : (2N, N) float  [Re Vᵀ; −Im Vᵀ] interleaved: w.view(float) @ re_vt = Re(w @ Vᵀ)
+    lam : (M,) complex  kept eigenvalues [1/s], exactly 0 on the zero modes
+    vec, vinv : (N, M), (M, N) complex  weighted kept eigenvectors (x = Re(vec @ z)) and kept rows of V⁻¹
+    zero : (M,) bool  the zero modes
+    re_vt : (2M, N) float  [Re Vᵀ; −Im Vᵀ] interleaved: w.view(float) @ re_vt = Re(w @ Vᵀ)
     """
 
     def __init__(self, a: np.ndarray):
         lam, vec, vinv, _ = diagonalize(a)
         self.zero = np.abs(lam) <= ZERO_EIG
         self.a, self.lam, self.vec, self.vinv = a, np.where(self.zero, 0.0, lam), vec, vinv
-        self.re_vt = np.empty((2 * lam.size, lam.size))
+        self.re_vt = np.empty((2 * lam.size, a.shape[0]))
         self.re_vt[0::2], self.re_vt[1::2] = vec.T.real, -vec.T.imag
 
 
 class _Tables:
-    """The stacked per-region tables :func:`.exact_loop.advance` reads (grown on demand)."""
+    """The stacked per-region tables :func:`.exact_loop.advance` reads (grown on demand).
+
+    The modal axis ("n") is ``width`` long, the most kept modes of any slot
+    (:func:`diagonalize`); a slot with fewer is padded with zeros (modes that
+    stay zero).
+    """
 
     FIELDS = (("lam", complex, "n"), ("estep", complex, "n"), ("h", complex, "2a,n"), ("d0", float, "2a"),
               ("d1", float, "2a"), ("vinv_re", float, "n,s"), ("vinv_im", float, "n,s"), ("gl", complex, "n"),
@@ -99,7 +134,7 @@ class _Tables:
               ("lower_b", float, "a"), ("upper_b", float, "a"), ("side", np.int64, "a"))
 
     def __init__(self, ns: int, na: int, capacity: int):
-        self.ns, self.na, self.count = ns, na, 0
+        self.ns, self.na, self.count, self.width = ns, na, 0, 0
         self.decs: list[_Decomposition] = []          # per slot
         self.xg_any: list[bool] = []
         self.xp_rows: list[np.ndarray] = []
@@ -107,7 +142,7 @@ class _Tables:
         self.arrays = {name: np.zeros((capacity,) + self._shape(spec), dtype) for name, dtype, spec in self.FIELDS}
 
     def _shape(self, spec):
-        dims = {"n": self.ns, "s": self.ns, "a": self.na, "2a": 2 * self.na}
+        dims = {"n": self.width, "s": self.ns, "a": self.na, "2a": 2 * self.na}
         return tuple(dims[p] for p in spec.split(","))
 
     def add(self, dec: _Decomposition, f: np.ndarray, ha: np.ndarray, sides, lo, hi, bound, dt) -> int:
@@ -117,17 +152,20 @@ class _Tables:
             self.arrays = {k: np.concatenate([v, np.zeros_like(v)]) for k, v in self.arrays.items()}
         i = self.count
         lam, vec, zero = dec.lam, dec.vec, dec.zero
+        m = lam.size
+        if m > self.width:
+            self._widen(m)
         g = dec.vinv @ f
         gl = np.where(zero, 0.0, g / np.where(zero, 1.0, lam))
         ha = ha @ vec                                             # modal rows of δ (na, N)
         hzg = (ha[:, zero] @ g[zero]).real
         arr = self.arrays
-        arr["lam"][i], arr["estep"][i] = lam, np.exp(lam * dt)
-        arr["h"][i] = np.concatenate([ha, ha * lam])
+        arr["lam"][i, :m], arr["estep"][i, :m] = lam, np.exp(lam * dt)
+        arr["h"][i, :, :m] = np.concatenate([ha, ha * lam])
         arr["d0"][i] = np.concatenate([-(ha @ gl).real, hzg])
         arr["d1"][i] = np.concatenate([hzg, np.zeros(self.na)]) if zero.any() else 0.0
-        arr["vinv_re"][i], arr["vinv_im"][i], arr["gl"][i] = dec.vinv.real, dec.vinv.imag, gl
-        arr["v_re"][i], arr["v_im"][i] = vec.real, vec.imag
+        arr["vinv_re"][i, :m], arr["vinv_im"][i, :m], arr["gl"][i, :m] = dec.vinv.real, dec.vinv.imag, gl
+        arr["v_re"][i, :, :m], arr["v_im"][i, :, :m] = vec.real, vec.imag
         xp = (vec @ gl).real
         xg = (vec[:, zero] @ g[zero]).real if zero.any() else np.zeros(self.ns)
         arr["xp"][i], arr["xg"][i] = xp, xg
@@ -141,6 +179,15 @@ class _Tables:
         self.xg_rows.append(xg if zero.any() else None)
         self.count += 1
         return i
+
+    def _widen(self, m: int) -> None:
+        """Pad the modal axis of every table to ``m`` (zeros: modes that stay zero)."""
+        old, self.width = self.arrays, m
+        self.arrays = {}
+        for name, dtype, spec in self.FIELDS:
+            new = np.zeros((old[name].shape[0],) + self._shape(spec), dtype)
+            new[tuple(slice(0, d) for d in old[name].shape)] = old[name]
+            self.arrays[name] = new
 
 
 @dataclass
@@ -175,7 +222,8 @@ def _fill_states(x_rows: np.ndarray, t: np.ndarray, tables: _Tables, w: np.ndarr
             else:
                 sel = np.flatnonzero(r == slot) + b
                 z, tt = w[sel], t[sel] - tseg[sel]
-            xs = z @ tables.decs[slot].re_vt
+            re_vt = tables.decs[slot].re_vt
+            xs = z[:, :re_vt.shape[0]] @ re_vt
             xs -= tables.xp_rows[slot]
             xg = tables.xg_rows[slot]
             if xg is not None:
@@ -255,7 +303,7 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
     ist = np.array([0, 1, slot, _code([region[i] for i in active]), 0, 0, 0, nt], dtype=np.int64)
     fst = np.array([float(t[0])])
     x_s = np.array(x0, dtype=float)
-    w = np.empty((nt, 2 * ns))
+    w = np.empty((nt, 2 * tables.width))
     rid = np.zeros(nt, dtype=np.int64)
     tseg = np.zeros(nt)
     sw = np.empty(max_switches + 1)
@@ -274,6 +322,8 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         for j, i in enumerate(active):
             r[i] = sides[j]
         ist[2] = add_region(tuple(r))
+        if w.shape[1] < 2 * tables.width:            # a region with more kept modes: widen the record
+            w = np.concatenate([w, np.zeros((nt, 2 * tables.width - w.shape[1]))], axis=1)
     status, k_stop = int(ist[0]), int(ist[7])
     n_sw = int(ist[4])
     run.forced_steps = int(ist[6])

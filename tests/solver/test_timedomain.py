@@ -208,3 +208,19 @@ def test_kernel_warm_up_runs_every_integrator():
     out = compile_kernels()
     assert set(out) == {"bush/exact", "bush/exponential", "actuator/exponential"}
     assert all(t >= 0 for t in out.values())
+
+
+def test_diagonalize_keeps_one_mode_per_conjugate_pair():
+    """x = Re(vw @ vinv @ x), A vw = vw Λ, and one kept mode per pair (real-basis inverse)."""
+    from solver.timedomain.piecewise_affine import diagonalize
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(9, 9))
+    a[:2, :] = 0.0                                        # two zero eigenvalues (rigid-body-like)
+    lam, vw, vinv, cond = diagonalize(a)
+    full = np.linalg.eigvals(a)
+    assert lam.size == np.count_nonzero(full.imag >= 0.0)
+    assert np.all(lam.imag >= 0.0) and np.isfinite(cond)
+    np.testing.assert_allclose(a @ vw, vw * lam, atol=1e-12 * np.abs(a).max() * np.abs(vw).max())
+    x = rng.normal(size=9)
+    np.testing.assert_allclose((vw @ (vinv @ x)).real, x, atol=1e-12)
+    np.testing.assert_allclose(vinv @ vw * np.where(lam.imag > 0, 0.5, 1.0), np.eye(lam.size), atol=1e-12)
