@@ -6,6 +6,10 @@ detection), run through the same front end (``integrator="rk"``).
 Reference for accuracy: DOP853 at rtol 1e-13, atol 1e-15, over the first 0.5 s.
 Speed: wall time of the whole ``simulate`` call (best of repeats, as timeit does,
 both measured in this run, so the ratio is meaningful on a noisy machine).
+Equal accuracy (issue 6's definition of the aircraft floor): the aircraft row also
+times RK45 at the loosest tolerance in 1e-8 … 1e-11 whose error over the first
+0.5 s is at or below ours (``equal_accuracy_*``); rtol 1e-8 is far less accurate
+than the exact propagator there.
 
 Cases: the 3-DOF airfoil at 6.453 and 17.447 m/s (5 s simulated, 1 cm plunge), and
 the aircraft (``vla-bush``, elevator freeplay ±0.4°, M 0.5 at 13 075 ft, 3 s
@@ -33,6 +37,8 @@ AIRCRAFT = dict(model="vla-bush", element="elevator", freeplay_deg=0.4, mach=0.5
                 duration_s=3.0)
 BASELINE = dict(integrator="rk", rk_method="RK45", rtol=1e-8, atol=1e-10)
 REFERENCE = dict(integrator="rk", rtol=1e-13, atol=1e-15)
+#: RK45 tolerances tried for the equal-accuracy baseline of the aircraft row (atol = rtol / 100)
+EQUAL_ACCURACY_RTOLS = (1e-8, 1e-9, 1e-10, 1e-11)
 
 
 def _time(fn, repeats):
@@ -44,19 +50,39 @@ def _time(fn, repeats):
     return float(np.min(out))
 
 
-def _case(name, ss, disturbance, duration_s, repeats, baseline_repeats, element=0) -> dict:
-    """One row: accuracy over the first 0.5 s against the reference, speed over ``duration_s``."""
+def _case(name, ss, disturbance, duration_s, repeats, baseline_repeats, element=0, equal_accuracy=False) -> dict:
+    """One row: accuracy over the first 0.5 s against the reference, speed over ``duration_s``.
+
+    With ``equal_accuracy`` the row also times RK45 at the loosest tolerance of
+    :data:`EQUAL_ACCURACY_RTOLS` whose error is at or below ours (``equal_accuracy_*``
+    fields; ``equal_accuracy_reached`` False: none was, the tightest is timed and
+    its speed-up is a lower bound).
+    """
     ref = simulate(ss, disturbance, duration_s=0.5, **REFERENCE)
-    ours_short = simulate(ss, disturbance, duration_s=0.5, integrator="exact")
-    base_short = simulate(ss, disturbance, duration_s=0.5, **BASELINE)
     scale = np.abs(ref.hinge[element]).max()
-    err = float(np.abs(ours_short.hinge[element] - ref.hinge[element]).max() / scale)
-    base_err = float(np.abs(base_short.hinge[element] - ref.hinge[element]).max() / scale)
+
+    def error(**kw):
+        run = simulate(ss, disturbance, duration_s=0.5, **kw)
+        return float(np.abs(run.hinge[element] - ref.hinge[element]).max() / scale)
+    err = error(integrator="exact")
+    base_err = error(**BASELINE)
     simulate(ss, disturbance, duration_s=duration_s, integrator="exact")       # warm up (imports, caches)
     t_ours = _time(lambda: simulate(ss, disturbance, duration_s=duration_s, integrator="exact"), repeats)
     t_base = _time(lambda: simulate(ss, disturbance, duration_s=duration_s, **BASELINE), baseline_repeats)
-    return {"name": name, "time_s": t_ours, "baseline_time_s": t_base, "speedup": t_base / t_ours,
-            "error": err, "baseline_error": base_err}
+    row = {"name": name, "time_s": t_ours, "baseline_time_s": t_base, "speedup": t_base / t_ours,
+           "error": err, "baseline_error": base_err}
+    if equal_accuracy:
+        for rtol in EQUAL_ACCURACY_RTOLS:
+            kw = dict(BASELINE, rtol=rtol, atol=rtol * 1e-2)
+            e = base_err if rtol == BASELINE["rtol"] else error(**kw)
+            if e <= err:
+                break
+        # one run: at these tolerances RK45 takes tens of seconds (its noise is small relative to it)
+        t_eq = t_base if rtol == BASELINE["rtol"] else _time(
+            lambda: simulate(ss, disturbance, duration_s=duration_s, **kw), 1)
+        row.update(equal_accuracy_rtol=rtol, equal_accuracy_error=e, equal_accuracy_reached=e <= err,
+                   equal_accuracy_time_s=t_eq, equal_accuracy_speedup=t_eq / t_ours)
+    return row
 
 
 def _aircraft_case(repeats, baseline_repeats) -> dict:
@@ -70,7 +96,7 @@ def _aircraft_case(repeats, baseline_repeats) -> dict:
     dist = Disturbance("hinge", 2.0 * fp, element=c["element"])
     i = [e.name for e in m.elements].index(c["element"])
     return _case(f"{c['model']}-{c['element']}-M{c['mach']:g}", ss, dist, c["duration_s"], repeats,
-                 baseline_repeats, element=i)
+                 baseline_repeats, element=i, equal_accuracy=True)
 
 
 def run(repeats: int = 7, baseline_repeats: int = 2, aircraft: bool = True) -> dict:
@@ -100,6 +126,10 @@ def main():
     for c in res["cases"]:
         print(f"{c['name']:22s} {c['time_s'] * 1e3:10.2f} {c['baseline_time_s'] * 1e3:14.1f} {c['speedup']:8.1f} "
               f"{c['error']:10.2e} {c['baseline_error']:12.2e}")
+        if "equal_accuracy_rtol" in c:
+            print(f"{'  RK45 at rtol %.0e' % c['equal_accuracy_rtol']:22s} {'':10s} "
+                  f"{c['equal_accuracy_time_s'] * 1e3:14.1f} {c['equal_accuracy_speedup']:8.1f} {'':10s} "
+                  f"{c['equal_accuracy_error']:12.2e}" + ("" if c["equal_accuracy_reached"] else "  (not reached)"))
 
 
 if __name__ == "__main__":
