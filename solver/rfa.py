@@ -9,6 +9,14 @@ On s̄ = ik (thesis 4.30-4.31):
 
 All coefficients are fitted element by element, by one linear least-squares
 solve over the real and imaginary parts at every tabulated k (4.32-4.39).
+``weights="per-k"`` scales the equations of each k by 1 / max_ij |Q_ij(k)|, the
+normalisation of the reported error.
+
+Lag roots: :func:`default_lag_roots` (geometric over the k table) or
+:func:`optimise_lag_roots` (nonlinear least squares on the log-roots with the
+linear fit inside, i.e. variable projection; adjacent roots kept a ratio
+``min_ratio`` apart so that no two lag terms cancel each other with large
+coefficients).
 """
 from __future__ import annotations
 
@@ -18,7 +26,7 @@ import numpy as np
 
 from .model import check_finite
 
-__all__ = ["RFA_ERROR_LIMIT", "RogerRFA", "fit_roger", "default_lag_roots", "roger_basis"]
+__all__ = ["RFA_ERROR_LIMIT", "RogerRFA", "fit_roger", "default_lag_roots", "optimise_lag_roots", "roger_basis"]
 
 #: Largest acceptable :attr:`RogerRFA.max_error` (per k, relative to the largest |Q| term at that k).
 #: p-k on the aircraft does not use a fit above it; the time domain, which has no other choice,
@@ -107,7 +115,82 @@ def default_lag_roots(k, n_lags: int) -> np.ndarray:
     return np.geomspace(lo, hi, n_lags)
 
 
-def fit_roger(k, q, lag_roots, ref_chord_m: float, mach: float = 0.0) -> RogerRFA:
+def _row_weights(k, q, weights) -> np.ndarray:
+    if weights is None:
+        return np.ones(k.size)
+    if isinstance(weights, str):
+        if weights != "per-k":
+            raise ValueError(f"weights must be None, 'per-k' or an array of nk weights, got {weights!r}")
+        s = np.abs(q).max(axis=(1, 2))
+        return 1.0 / np.where(s > 0, s, 1.0)
+    w = np.asarray(check_finite("weights", weights), dtype=float)
+    if w.shape != k.shape or np.any(w < 0) or not np.any(w > 0):
+        raise ValueError(f"weights must be {k.size} values >= 0 (not all 0), got shape {w.shape}")
+    return w
+
+
+def _solve(k, q, beta, w):
+    """Weighted linear LS of the Roger coefficients of all elements: (coeffs, basis)."""
+    basis = roger_basis(k, beta)                       # (nk, P)
+    # Real system: rows Re for all k, Im for k > 0 (Im rows at k = 0 are 0 = 0).
+    pos = k > 0
+    a_mat = np.vstack([basis.real * w[:, None], (basis.imag * w[:, None])[pos]])    # (n_eq, P)
+    n = q.shape[1]
+    qw = q * w[:, None, None]
+    rhs = np.vstack([qw.real.reshape(k.size, n * n), qw.imag[pos].reshape(pos.sum(), n * n)])
+    # Scale columns for conditioning (k² and lag columns differ in size).
+    scale = np.linalg.norm(a_mat, axis=0)
+    scale[scale == 0] = 1.0
+    sol, *_ = np.linalg.lstsq(a_mat / scale, rhs, rcond=None)
+    return (sol / scale[:, None]).reshape(beta.size + 3, n, n), basis
+
+
+def optimise_lag_roots(k, q, n_lags: int, min_ratio: float = 2.0, weights="per-k", start=None,
+                       max_nfev: int = 200) -> np.ndarray:
+    """Lag roots minimising the (weighted) least-squares error of :func:`fit_roger`.
+
+    Variable projection: the coefficients are the linear least-squares solution
+    for given roots; ``scipy.optimize.least_squares`` moves the roots, as
+    x = (log β_1, log β_2 − log β_1, …) with every gap ≥ log ``min_ratio`` and
+    β_1 within [0.1·k_1, k_max] (k_1 the smallest k > 0).  Starts from
+    ``start`` (default :func:`default_lag_roots`, gaps smaller than
+    ``min_ratio`` raised to it).  The result never has a larger objective than
+    the start.  Deterministic.
+
+    ``min_ratio`` ≥ 1.2: closer roots let two lag terms cancel each other with
+    large coefficients (a nearly double pole; on the VLA tables the unconstrained
+    optimum collapses all roots onto one value), which fits the table a little
+    better and conditions the state space worse.
+    """
+    from scipy.optimize import least_squares
+
+    k = np.atleast_1d(np.asarray(check_finite("k", k), dtype=float))
+    q = np.asarray(check_finite("q", q), dtype=complex)
+    if not (np.isfinite(min_ratio) and min_ratio >= 1.2):
+        raise ValueError(f"min_ratio must be >= 1.2, got {min_ratio}")
+    beta0 = default_lag_roots(k, n_lags) if start is None else np.sort(np.asarray(start, float))
+    if beta0.size != n_lags:
+        raise ValueError(f"start must have n_lags = {n_lags} roots, got {beta0.size}")
+    if n_lags == 0:
+        return np.zeros(0)
+    w = _row_weights(k, q, weights)
+    pos = k[k > 0]
+    lo = np.r_[np.log(0.1 * pos.min()), np.full(n_lags - 1, np.log(min_ratio))]
+    hi = np.r_[np.log(k.max()), np.full(n_lags - 1, np.log(1e3))]
+    x0 = np.r_[np.log(beta0[0]), np.diff(np.log(beta0))]
+    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+
+    def residual(x):
+        coeffs, basis = _solve(k, q, np.exp(np.cumsum(x)), w)
+        d = (np.einsum("kp,pij->kij", basis, coeffs) - q) * w[:, None, None]
+        return np.concatenate([d.real.ravel(), d.imag.ravel()])
+
+    res = least_squares(residual, x0, bounds=(lo, hi), max_nfev=max_nfev)
+    x = res.x if res.cost <= 0.5 * np.sum(residual(x0) ** 2) else x0
+    return np.exp(np.cumsum(x))
+
+
+def fit_roger(k, q, lag_roots, ref_chord_m: float, mach: float = 0.0, weights=None) -> RogerRFA:
     """Fit a Roger RFA to a GAF table by linear least squares.
 
     Parameters
@@ -121,6 +204,9 @@ def fit_roger(k, q, lag_roots, ref_chord_m: float, mach: float = 0.0) -> RogerRF
     ref_chord_m : float
         Reference chord [m] of k.
     mach : float
+    weights : None, "per-k" or array (nk,)
+        Weights of the equations of each k (default all 1; ``"per-k"``:
+        1 / max_ij |Q_ij(k)|, the normalisation of :attr:`RogerRFA.max_error`).
 
     Raises
     ------
@@ -149,17 +235,7 @@ def fit_roger(k, q, lag_roots, ref_chord_m: float, mach: float = 0.0) -> RogerRF
     if not ref_chord_m > 0:
         raise ValueError(f"ref_chord_m must be > 0 m, got {ref_chord_m}")
 
-    basis = roger_basis(k, beta)                       # (nk, P)
-    # Real system: rows Re for all k, Im for k > 0 (Im rows at k = 0 are 0 = 0).
-    pos = k > 0
-    a_mat = np.vstack([basis.real, basis.imag[pos]])    # (n_eq, P)
-    n = q.shape[1]
-    rhs = np.vstack([q.real.reshape(k.size, n * n), q.imag[pos].reshape(pos.sum(), n * n)])
-    # Scale columns for conditioning (k² and lag columns differ in size).
-    scale = np.linalg.norm(a_mat, axis=0)
-    scale[scale == 0] = 1.0
-    sol, *_ = np.linalg.lstsq(a_mat / scale, rhs, rcond=None)
-    coeffs = (sol / scale[:, None]).reshape(n_unknown, n, n)
+    coeffs, basis = _solve(k, q, beta, _row_weights(k, q, weights))
 
     fit = np.einsum("kp,pij->kij", basis, coeffs)
     err = np.abs(fit - q)

@@ -21,7 +21,7 @@ from .describing_function import DfPoint, df_lco
 from .lco import G0, LcoMetrics, analyse_lco
 from .model import ModalModel
 from .pk import FlutterCrossing, PkResult, pk_flutter, statespace_flutter
-from .rfa import RFA_ERROR_LIMIT, RogerRFA, default_lag_roots, fit_roger
+from .rfa import RFA_ERROR_LIMIT, RogerRFA, default_lag_roots, fit_roger, optimise_lag_roots
 from .statespace import assemble_state_space, check_flight_condition
 from .timedomain import Disturbance, TimeResult, simulate
 
@@ -46,14 +46,32 @@ def _model_key(model: ModalModel, mach: float, lags: tuple) -> tuple:
 
 def prepare_rfa(model: ModalModel, mach: float | None = None, n_lags: int = DEFAULT_N_LAGS,
                 lag_roots=None) -> RogerRFA:
-    """Roger fit of the model's GAFs at ``mach`` (default the first tabulated), cached."""
+    """Roger fit of the model's GAFs at ``mach`` (default the first tabulated), cached.
+
+    ``lag_roots``: ``None`` or ``"geometric"`` (the default, :func:`~solver.rfa.default_lag_roots`,
+    unweighted fit), ``"optimised"`` (:func:`~solver.rfa.optimise_lag_roots`, ``n_lags`` roots at
+    least a ratio 2 apart, fitted with ``weights="per-k"``; ≈ 0.1-0.5 s per Mach on the VLA) or
+    the roots themselves (unweighted fit).
+    """
     mach = float(model.gaf.mach[0]) if mach is None else float(mach)
-    roots = default_lag_roots(model.gaf.k, n_lags) if lag_roots is None else np.asarray(lag_roots, float)
-    key = _model_key(model, mach, tuple(np.round(roots, 14)))
+    method = "geometric" if lag_roots is None else lag_roots
+    if isinstance(method, str):
+        if method not in ("geometric", "optimised"):
+            raise ValueError(f"lag_roots must be 'geometric', 'optimised' or a sequence of roots, got {method!r}")
+        key = _model_key(model, mach, (method, int(n_lags)))
+    else:
+        roots = np.asarray(method, float)
+        key = _model_key(model, mach, tuple(np.round(roots, 14)))
     if key not in _RFA_CACHE:
         if len(_RFA_CACHE) > 64:
             _RFA_CACHE.clear()
-        _RFA_CACHE[key] = fit_roger(model.gaf.k, model.gaf.at_mach(mach), roots, model.gaf.ref_chord_m, mach)
+        k, q = model.gaf.k, model.gaf.at_mach(mach)
+        if method == "optimised":
+            fit = fit_roger(k, q, optimise_lag_roots(k, q, n_lags), model.gaf.ref_chord_m, mach, weights="per-k")
+        else:
+            roots = default_lag_roots(k, n_lags) if method == "geometric" else roots
+            fit = fit_roger(k, q, roots, model.gaf.ref_chord_m, mach)
+        _RFA_CACHE[key] = fit
     return _RFA_CACHE[key]
 
 

@@ -50,21 +50,22 @@ def table_mach(model, mach: float) -> float:
     return float(ms[d == d.min()].max())      # a tie (Mach 0.4 between 0.3 and 0.5) takes the higher Mach
 
 
-def rfa_report(model, n_lags: int = 4) -> list[dict]:
-    """Roger fit error per tabulated Mach: ``{"mach", "max_error", "rms_error", "ok", "lag_roots"}``."""
+def rfa_report(model, n_lags: int = 4, lag_roots=None) -> list[dict]:
+    """Roger fit error per tabulated Mach: ``{"mach", "max_error", "rms_error", "ok", "lag_roots"}``
+    (``lag_roots`` as :func:`solver.study.prepare_rfa`: ``None``/``"geometric"``, ``"optimised"``)."""
     from solver.study import prepare_rfa
     out = []
     for m in model.gaf.mach:
-        r = prepare_rfa(model, float(m), n_lags)
+        r = prepare_rfa(model, float(m), n_lags, lag_roots)
         out.append({"mach": float(m), "max_error": r.max_error, "rms_error": r.rms_error,
                     "ok": bool(r.max_error <= RFA_ERROR_LIMIT), "lag_roots": [float(b) for b in r.lag_roots]})
     return out
 
 
-def checked_rfa(model, mach: float, n_lags: int = 4):
+def checked_rfa(model, mach: float, n_lags: int = 4, lag_roots=None):
     """(rfa or None, warnings): the fit at ``mach`` if its max error is within :data:`RFA_ERROR_LIMIT`."""
     from solver.study import prepare_rfa
-    r = prepare_rfa(model, mach, n_lags)
+    r = prepare_rfa(model, mach, n_lags, lag_roots)
     if r.max_error <= RFA_ERROR_LIMIT:
         return r, []
     return None, [f"Roger RFA at Mach {mach:g} has max error {r.max_error:.3g} > {RFA_ERROR_LIMIT:g}: not used; "

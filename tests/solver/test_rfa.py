@@ -48,3 +48,21 @@ def test_bad_input():
         fit_roger(k, q, [-0.1], 1.0)
     with pytest.raises(ValueError, match="ref_chord_m"):
         fit_roger(k, q, [0.1], 0.0)
+
+
+def test_optimised_roots_recover_an_exact_roger_function():
+    from solver.rfa import optimise_lag_roots
+    rng = np.random.default_rng(3)
+    roots = np.array([0.08, 0.4, 1.5])
+    coeffs = rng.normal(size=(6, 3, 3))
+    k = np.array([0.0, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.4, 2.0, 3.0])
+    q = np.einsum("kp,pij->kij", roger_basis(k, roots), coeffs)
+    found = optimise_lag_roots(k, q, 3)
+    assert fit_roger(k, q, default_lag_roots(k, 3), 1.0).max_error > 1e-3    # the geometric start is off
+    np.testing.assert_allclose(found, roots, rtol=1e-5)
+    assert fit_roger(k, q, found, 1.0, weights="per-k").max_error < 1e-7
+    assert np.all(np.diff(np.log(optimise_lag_roots(k, q, 3, min_ratio=5.0))) >= np.log(5.0) - 1e-12)
+    with pytest.raises(ValueError, match="min_ratio"):
+        optimise_lag_roots(k, q, 3, min_ratio=1.0)
+    with pytest.raises(ValueError, match="weights"):
+        fit_roger(k, q, roots, 1.0, weights="uniform")
