@@ -234,7 +234,7 @@ def sized(variant: str = "actuator") -> str:
     import time
     import models
     from models.vla import build_structure
-    from .actuator_sizing import size_actuators
+    from .actuator_sizing import FLOOR_ROTATION_HZ, RESOLUTION, size_actuators
     from .envelope import ENVELOPE
     from .flutter_map import envelope_map
     from .vla_model import SURFACE_ELEMENTS
@@ -247,19 +247,27 @@ def sized(variant: str = "actuator") -> str:
     for surf, r in sz.items():
         ratio = (r["chosen"] or r["scan"][-1])["area_ratio"]
         base.update({e: ratio for e in SURFACE_ELEMENTS[surf]})
-    out = [f"Sizing time {t_size:.0f} s (checked at the {len(ENVELOPE) - 1} envelope corners).", "",
-           "| surface | default area (mm²) | scan: area ratio → min margin | chosen area (mm²) | K_act | "
-           "K_backup main | K_backup cs | K_total (N·m/rad) |", "|---|---|---|---|---|---|---|---|"]
+    def mg(x):
+        return "> 1" if x["min_margin"] is None else format(x["min_margin"], "+.3f")
+    out = [f"Sizing time {t_size:.0f} s (checked at the {len(ENVELOPE) - 1} envelope corners; bisection to a ratio "
+           f"of {RESOLUTION:g}, floor: rotation mode at {FLOOR_ROTATION_HZ:g} Hz).", "",
+           "| surface | default area (mm²) | coarse scan: area ratio → min margin | bisection: area (mm²) → min margin | "
+           "floor (mm²) | smallest flutter-free (mm²), limited by | chosen, rounded up (mm²) | its min margin | "
+           "rotation mode (Hz) | K_act | K_backup main | K_backup cs | K_total (N·m/rad) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for surf, r in sz.items():
-        scan = ", ".join(f"{x['area_ratio']:g}: {'> 1' if x['min_margin'] is None else format(x['min_margin'], '+.2f')}"
+        scan = ", ".join(f"{x['area_ratio']:.3g}{' (floor)' if x['step'] == 'floor' else ''}: {mg(x)}"
                          for x in r["scan"])
-        ch = r["chosen"]
+        bis = ", ".join(f"{x['area_mm2']:.3g}: {mg(x)}" for x in r["bisection"]) or "—"
+        ch, sm = r["chosen"], r["smallest_free"]
         cl = r.get("control_loop_nm_per_rad")
+        head = f"| {surf} | {r['default_area_mm2']:.3g} | {scan} | {bis} | {r['floor']['area_mm2']:.3g} |"
         if ch is None:
-            out.append(f"| {surf} | {r['default_area_mm2']:.3g} | {scan} | none in the scan | | | | |")
+            out.append(f"{head} none in the scan | | | | | | | |")
         else:
-            out.append(f"| {surf} | {r['default_area_mm2']:.3g} | {scan} | {ch['area_mm2']:.3g} | {cl['actuator']:.4g} | "
-                       f"{cl['backup_main']:.4g} | {cl['backup_cs']:.4g} | {cl['total']:.4g} |")
+            out.append(f"{head} {sm['area_mm2']:.3g}, {r['limited_by']} | {ch['area_mm2']:.3g} | {mg(ch)} | "
+                       f"{ch['rotation_hz']:.1f} | {cl['actuator']:.4g} | {cl['backup_main']:.4g} | "
+                       f"{cl['backup_cs']:.4g} | {cl['total']:.4g} |")
     maps = {}
     from .flutter_map import envelope_points
     pts = envelope_points(altitude_step_ft=5000.0)

@@ -34,15 +34,20 @@ SEAT_GRID = 1901
 ACTUATED_SURFACES = ("aileron_left", "aileron_right", "elevator", "rudder")
 #: All control surfaces (flaps locked).
 CONTROL_SURFACES = ACTUATED_SURFACES + ("flap_left", "flap_right")
-#: Default actuator rod areas [m²], from the flutter-free sizing of thesis
-#: 4.1.2 (``models/aero/actuator_sizing.py``, ``docs/vla_aero.md``).  The
-#: starting areas were: aileron the thesis's 5 mm²; elevator 13 mm² and rudder
-#: 0.67 mm², chosen so that their rotation modes sat near thesis Table 4.7
-#: (52 Hz, 14.6 Hz).  The sizing scan (area ratios 0.1-100) kept the aileron
-#: and the elevator (flutter-free at every larger ratio) and raised the rudder
-#: ×100 to 67 mm²: with 0.67 mm² the nominal aircraft flutters in most of the
-#: envelope (fin/rudder branch at ≈ 40 Hz), ×30 still flutters.
-DEFAULT_ACTUATOR_AREAS_M2 = {"aileron": 5.0e-6, "elevator": 13.0e-6, "rudder": 67.0e-6}
+#: Default actuator rod areas [m²]: the smallest flutter-free areas of thesis
+#: 4.1.2 (``models/aero/actuator_sizing.py``, ``docs/vla_aero.md``): rudder,
+#: then elevator, then ailerons, each with the others at these areas; from the
+#: stiffest down to the first failure, bisection to a ratio of 1.1, rounded up
+#: to 2 significant digits in mm².  Rudder 20 mm²: 19.2 mm² is flutter-free,
+#: 17.6 mm² flutters (a band ≈ 3-19 mm², rotation mode 22-36 Hz, with the
+#: 0.61 mm² ailerons, Mach 0.3 / 15,000 ft; below it the rudder is free of
+#: flutter again).  Elevator 4.9 mm²: 4.49 mm² flutters.  Aileron 0.61 mm²:
+#: no flutter down to the physical floor (rotation mode at 14.56 Hz, the
+#: thesis's softest surface), so that floor, not a flutter limit.
+#: History: aileron the thesis's 5 mm², elevator 13 mm² and rudder 0.67 mm²
+#: (rotation modes near thesis Table 4.7), then rudder 67 mm² for the
+#: unbalanced rudder (its fin/rudder flutter at ≈ 40 Hz).
+DEFAULT_ACTUATOR_AREAS_M2 = {"aileron": 0.61e-6, "elevator": 4.9e-6, "rudder": 20.0e-6}
 
 
 @dataclass(frozen=True)

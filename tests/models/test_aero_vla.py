@@ -244,3 +244,36 @@ def test_cli_flutter_matched_and_envelope_map(capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["envelope"][0] == d["envelope"][-1] and len(d["points"]) >= 3
     assert {"mach", "altitude_ft", "flutters", "margin"} <= set(d["points"][0])
+
+
+def test_round_up_mm2():
+    from models.aero.actuator_sizing import round_up_mm2
+    got = [round_up_mm2(a * 1e-6) * 1e6 for a in (0.609, 4.888, 13.0, 1.0695, 0.1001, 67.0, 123.4)]
+    np.testing.assert_allclose(got, [0.61, 4.9, 13.0, 1.1, 0.11, 67.0, 130.0], rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def actuator():
+    import models
+    return models.build("vla-actuator")
+
+
+def test_default_areas_are_the_sized_ones(actuator):
+    # docs/vla_aero.md "Actuator sizing": the defaults are the smallest flutter-free areas (rudder, elevator:
+    # bisection to the ratio 1.1, rounded up; their bisection's fluttering end is within 0.87 x the default)
+    # or the physical floor (ailerons: rotation mode at the thesis's 14.56 Hz), checked at the six envelope
+    # corners with the other surfaces at their defaults
+    from models.aero.actuator_sizing import (FLOOR_ROTATION_HZ, RESOLUTION, envelope_min_margin,
+                                             rotation_frequency_hz)
+    from models.aero.envelope import ENVELOPE
+    from models.aero.vla_model import SURFACE_ELEMENTS
+    corners = [tuple(p) for p in ENVELOPE[:-1].tolist()]
+    mg, _ = envelope_min_margin(actuator, {}, corners)
+    assert mg is None or mg > 0                                   # the nominal envelope is flutter-free
+    for surf in ("rudder", "elevator"):                           # a little softer flutters
+        mg, at = envelope_min_margin(actuator, {e: 0.87 for e in SURFACE_ELEMENTS[surf]}, corners,
+                                     stop_at_flutter=True)
+        assert mg is not None and mg <= 0, (surf, mg, at)
+    names = SURFACE_ELEMENTS["aileron"]
+    assert rotation_frequency_hz(actuator, {}, names) >= FLOOR_ROTATION_HZ
+    assert rotation_frequency_hz(actuator, {e: 1 / RESOLUTION for e in names}, names) < FLOOR_ROTATION_HZ
