@@ -101,8 +101,13 @@ def solve_modes(K, M, n_modes: int, shift_hz: float = 1.0) -> EigenResult:
     return EigenResult(omega2, canonical_modes(omega2, phi, M))
 
 
-#: eigenvalues closer than this fraction of the largest |ω²| (plus 1e-8 relative) are one repeated value
-REPEATED_TOL = 1e-7
+#: eigenvalues closer than this fraction of the largest |ω²| (plus 1e-8 relative) are one repeated value.
+#: The rounding of a dense eigen-solve is ~ 1e-16 · max|ω²| (rigid-body ω² of the VLA: |ω²| ≤ 4e-7 rad²/s²
+#: with max ω² ≈ 8e5); 1e-9 · max|ω²| (8e-4 rad²/s²) keeps them one cluster but leaves out the
+#: fictitious-mass basis's soft modes just above them (0.027 Hz, ω² = 0.029, with the sized control loops).
+#: 1e-7 merged those into the rigid-body "eigenspace" and gave the rigid-body modes stiffness (2e-3 … 3e-2
+#: N·m instead of 1e-8), so :func:`solver.model.rigid_body_modes` no longer found them.
+REPEATED_TOL = 1e-9
 _PROBE_SEED = 20261214
 
 
