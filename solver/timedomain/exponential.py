@@ -42,6 +42,12 @@ located on the true solution — a collocation step of length τ from the step's
 start, then Newton nudges onto the edge (short steps with the input linear
 in time) until |δ − edge| ≤ 1e-13 of the band — the step is cut there and the
 region switched, as :func:`.general.integrate_rk` does with terminal events.
+When every element is inside its gap (u ≡ 0: the motion is the exact linear
+one) and the reference is stable, a bound on the closed form — each readout
+stays within Σ|r_i c_i| of its final value — shows at a sample that no edge
+can be reached any more; the remaining samples are then the closed form
+itself (``settled_at``), with no steps: a decaying run (no LCO) costs the
+time to settle, not the whole duration.
 Divergence bounds, the switch cap and the returned record
 (:class:`.general.RkRun`) are those of :func:`.general.integrate_rk`.
 
@@ -97,6 +103,8 @@ class ExponentialRun(RkRun):
     edge_residual : float  largest |δ − edge| at a switch, relative to the gap width
     n_references : int  eigen-decompositions made
     setup_s : float     wall time [s] of the decompositions and tables
+    settled_at : float or None  instant [s] from which every element stays inside its gap for good (the
+        rest of the run is the closed-form linear motion, no steps); None if that never happened
     """
 
     n_steps: int = 0
@@ -104,6 +112,7 @@ class ExponentialRun(RkRun):
     edge_residual: float = 0.0
     n_references: int = 0
     setup_s: float = 0.0
+    settled_at: float | None = None
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -534,6 +543,67 @@ def _xi_beyond(vxi, z, nh, state_bound):
 
 
 @njit(cache=True)
+def _settled(z, lam, g, r, rh, vbound, m, lo, hi, tol, hinge_bound, state_bound, cfac):
+    """True if the free motion from z (every element inside its gap, u ≡ 0) stays there for good.
+
+    With every Re λ < 0 the modal coordinates are z_i(τ) = e^{λ_i τ} c_i − g_i/λ_i
+    (c_i = z_i + g_i/λ_i, returned in ``cfac``), so each readout lies within
+    Σ_i |r_ai c_i| of its final value for all τ ≥ 0: if that band is inside every
+    element's gap (by ``tol``) and the hinge and state bounds hold on it, no
+    event can happen any more and the rest of the run is the closed form.
+    """
+    nh = lam.size
+    for i in range(nh):
+        if not lam[i].real < 0.0:
+            return False
+        cfac[i] = z[i] + g[i] / lam[i]
+    for j in range(m):
+        d_inf = 0.0
+        band = 0.0
+        for i in range(nh):
+            d_inf -= (r[j, i] * g[i] / lam[i]).real
+            band += abs(r[j, i] * cfac[i])
+        if not (d_inf + band < hi[j] - tol[j] and d_inf - band > lo[j] + tol[j]):
+            return False
+    for e in range(rh.shape[0]):
+        bnd = 0.0
+        for i in range(nh):
+            bnd += abs(rh[e, i]) * (abs(cfac[i]) + abs(g[i] / lam[i]))
+        if not bnd <= hinge_bound[e]:
+            return False
+    bnd = 0.0
+    for i in range(nh):
+        bnd += vbound[i] * (abs(cfac[i]) + abs(g[i] / lam[i]))
+    return bnd <= state_bound
+
+
+@njit(cache=True)
+def _fill_settled(t, k, lam, g, cfac, z_out, rid_out, rid):
+    """Samples k+1 … of the settled free motion z(τ) = e^{λτ} c − g/λ, τ from t[k] (recurrence per sample,
+    re-anchored by a direct exponential every 64 samples)."""
+    nh = lam.size
+    w = cfac.copy()
+    est = np.empty(nh, np.complex128)
+    dt_prev = -1.0
+    for kk in range(k + 1, t.size):
+        dt = t[kk] - t[kk - 1]
+        if (kk - k) % 64 == 0:
+            tau = t[kk] - t[k]
+            for i in range(nh):
+                w[i] = np.exp(lam[i] * tau) * cfac[i]
+        else:
+            if dt != dt_prev:
+                for i in range(nh):
+                    est[i] = np.exp(lam[i] * dt)
+                dt_prev = dt
+            for i in range(nh):
+                w[i] *= est[i]
+        for i in range(nh):
+            z_out[kk, i] = w[i] - g[i] / lam[i]
+        rid_out[kk] = rid
+
+
+@njit(cache=True)
 def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, rh, vbound, vxi,
             m, inp_el, rho, lo, hi, kind, k_tot, inv_b, k_act, reg, tol, hinge_bound, state_bound,
             z_out, rid_out, rid, same_ref, sw, max_switches):
@@ -544,7 +614,7 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
     a crossing, at a crossing) is a sum of ladder steps plus a nudge.
     ist (int64): [status, k (last stored sample), i (sub-step reached in
     interval k), element crossed, edge crossed (±1), n_steps, n_newton_fail,
-    n_switches]; fst (float): [t_current, max edge residual].  Crossings of
+    n_switches, 1 + the sample where the motion settled in the gaps (0: it did not)]; fst (float): [t_current, max edge residual].  Crossings of
     elements whose region does not change the reference (``same_ref``) are
     handled here (switch instants into ``sw``); for the others the loop
     returns with status 1 and z the state at the crossing instant.
@@ -579,6 +649,7 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
     ug = np.empty((ns, p))
     ug_t = np.empty((ns, p))
     dn = np.empty(ns + 1)
+    cfac = np.empty(nh, np.complex128)
     n_s = 12
     act_buf = np.empty(p, np.int64)
     arow_buf = np.empty(q, np.int64)
@@ -801,6 +872,15 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
                 ist[5] = n_steps
                 fst[0] = tc
                 return
+            # every element inside its gap (u ≡ 0, the motion is the exact linear one): once it can
+            # never leave, the remaining samples are the closed form (no more steps)
+            if na == 0 and k < nt - 1 and _settled(z, lam, g, r, rh, vbound, m, lo, hi, tol, hinge_bound,
+                                                   state_bound, cfac):
+                _fill_settled(t, k, lam, g, cfac, z_out, rid_out, rid)
+                ist[8] = k + 1                   # settled at sample k (0: not settled)
+                k = nt - 1
+                tc = t[k]
+                break
     ist[0] = 0
     ist[1] = k
     ist[2] = 0
@@ -1010,7 +1090,7 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
     z_out = np.empty((nt, ns), complex)          # by sample (rows: sequential writes in the loop)
     z_out[0, :ref.lam.size] = z
     rid_out = np.zeros(nt, dtype=np.int64)
-    ist = np.zeros(8, dtype=np.int64)
+    ist = np.zeros(9, dtype=np.int64)
     fst = np.array([float(t[0]), 0.0])
     hb = np.asarray(hinge_bound, float).reshape(ne)
     same_ref = np.ascontiguousarray(rho_out == 0.0)
@@ -1060,6 +1140,7 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
     run.switch_times = sw[:min(int(ist[7]), sw.size)].tolist()
     run.edge_residual = float(fst[1])
     run.n_steps = int(ist[5])
+    run.settled_at = float(t[int(ist[8]) - 1]) if ist[8] > 0 else None
     run.newton_failures = int(ist[6])
     run.n_references = len(refs)
     # states on the grid: blocks of CHUNK samples, one pair of real products per reference in a block

@@ -180,3 +180,29 @@ def test_all_surfaces_case_whose_edge_search_failed_matches_rk():
     scale = np.abs(ref.hinge[i]).max()
     assert np.abs(auto.hinge[i] - ref.hinge[i]).max() < 1e-6 * scale
     assert auto.integrator == "exponential" or "used RK" in auto.note
+
+
+def test_decaying_run_settles_in_the_gap_and_keeps_the_closed_form():
+    # damped actuator oscillator with a spring inside the gap: a few switches, then it decays inside the gap
+    # for good; from then on the samples are the closed form (no steps), still equal to a tight RK run
+    # (airspeed > 0 so that the lag state decays too; no aerodynamic force, rho = 0)
+    m = oscillator(mass=1.0, k_free=5.0, k_hinge=400.0, c=6.0, freeplay=0.02, kind="actuator",
+                   backups=(800.0, 2000.0))
+    ss = _ss(m, speed=10.0)
+    x0 = np.zeros(ss.n_states)
+    x0[0] = 0.1
+    t = np.arange(0, 3.0 + 1e-12, 1e-3)
+    b = _bounds(ss, x0)
+    ours = integrate_exponential(ss, x0, t, "equivalent-stiffness", **b)
+    ref = integrate_rk(ss, x0, t, "equivalent-stiffness", method="DOP853", rtol=1e-12, atol=1e-14, **b)
+    assert ours.settled_at is not None and 0.0 < ours.settled_at < 1.5
+    assert len(ours.switch_times) == len(ref.switch_times) >= 2
+    assert max(ours.switch_times) < ours.settled_at
+    after = t > ours.settled_at
+    assert np.all(np.abs(ours.x[0, after]) < 0.02)
+    np.testing.assert_allclose(ours.x[0], ref.x[0], atol=1e-10 * np.abs(ref.x[0]).max())
+    # without a spring inside the gap the free motion has a zero eigenvalue: no bound, no settling
+    m0 = oscillator(mass=1.0, k_free=0.0, k_hinge=400.0, c=1.0, freeplay=0.02, kind="actuator",
+                    backups=(800.0, 2000.0))
+    ss0 = _ss(m0, speed=10.0)
+    assert integrate_exponential(ss0, x0, t, "equivalent-stiffness", **_bounds(ss0, x0)).settled_at is None
