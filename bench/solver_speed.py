@@ -7,15 +7,16 @@ Reference for accuracy: DOP853 at rtol 1e-13, atol 1e-15, over the first 0.5 s.
 Speed: wall time of the whole ``simulate`` call (best of repeats, as timeit does,
 both measured in this run, so the ratio is meaningful on a noisy machine).
 Equal accuracy (issue 6's definition of the aircraft floor): the aircraft row also
-times RK45 at the loosest tolerance in 1e-8 … 1e-11 whose error over the first
-0.5 s is at or below ours (``equal_accuracy_*``); rtol 1e-8 is far less accurate
-than the exact propagator there.
+times RK45 at the loosest tolerance in 1e-8 … 1e-10 whose error over the first
+0.5 s is at or below ours (``equal_accuracy_*``; if none is, the tightest is timed
+and the speed-up is a lower bound); rtol 1e-8 is far less accurate than the exact
+propagator there.  ``--no-equal-accuracy`` skips it (a 3 s run at rtol 1e-10 takes ≈ 80 s).
 
 Cases: the 3-DOF airfoil at 6.453 and 17.447 m/s (5 s simulated, 1 cm plunge), and
 the aircraft (``vla-bush``, elevator freeplay ±0.4°, M 0.5 at 13 075 ft, 3 s
 simulated, initial elevator rotation of twice the freeplay, as the CLI's default).
 
-    python bench/solver_speed.py [--json] [--repeats N] [--no-aircraft]
+    python bench/solver_speed.py [--json] [--repeats N] [--no-aircraft] [--no-equal-accuracy]
 """
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ AIRCRAFT = dict(model="vla-bush", element="elevator", freeplay_deg=0.4, mach=0.5
 BASELINE = dict(integrator="rk", rk_method="RK45", rtol=1e-8, atol=1e-10)
 REFERENCE = dict(integrator="rk", rtol=1e-13, atol=1e-15)
 #: RK45 tolerances tried for the equal-accuracy baseline of the aircraft row (atol = rtol / 100)
-EQUAL_ACCURACY_RTOLS = (1e-8, 1e-9, 1e-10, 1e-11)
+EQUAL_ACCURACY_RTOLS = (1e-8, 1e-9, 1e-10)   # 1e-11: 450 s for one 3 s run, still not equal
 
 
 def _time(fn, repeats):
@@ -85,7 +86,7 @@ def _case(name, ss, disturbance, duration_s, repeats, baseline_repeats, element=
     return row
 
 
-def _aircraft_case(repeats, baseline_repeats) -> dict:
+def _aircraft_case(repeats, baseline_repeats, equal_accuracy=True) -> dict:
     c = AIRCRAFT
     m = models.build(c["model"])
     fp = math.radians(c["freeplay_deg"])
@@ -96,17 +97,17 @@ def _aircraft_case(repeats, baseline_repeats) -> dict:
     dist = Disturbance("hinge", 2.0 * fp, element=c["element"])
     i = [e.name for e in m.elements].index(c["element"])
     return _case(f"{c['model']}-{c['element']}-M{c['mach']:g}", ss, dist, c["duration_s"], repeats,
-                 baseline_repeats, element=i, equal_accuracy=True)
+                 baseline_repeats, element=i, equal_accuracy=equal_accuracy)
 
 
-def run(repeats: int = 7, baseline_repeats: int = 2, aircraft: bool = True) -> dict:
+def run(repeats: int = 7, baseline_repeats: int = 2, aircraft: bool = True, equal_accuracy: bool = True) -> dict:
     m = models.build("airfoil")
     rfa = prepare_rfa(m)
     cases = [_case(f"airfoil-{v:g}", assemble_state_space(m, rfa, 1.225, v), DISTURBANCE, 5.0, repeats,
                    baseline_repeats) for v in CASES]
     if aircraft:
         # best of ``repeats`` runs of ours (≈ 60 ms each) against the best of two baseline runs (≈ 4 s each)
-        cases.append(_aircraft_case(repeats, 2))
+        cases.append(_aircraft_case(repeats, 2, equal_accuracy))
     return {"cases": cases, "simulated_s": 5.0, "aircraft_simulated_s": AIRCRAFT["duration_s"], "dt_s": 1e-3,
             "baseline": "solve_ivp RK45 + events, rtol 1e-8, atol 1e-10",
             "reference": "solve_ivp DOP853 + events, rtol 1e-13, atol 1e-15, first 0.5 s"}
@@ -117,8 +118,9 @@ def main():
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--no-aircraft", action="store_true", help="only the airfoil cases")
+    p.add_argument("--no-equal-accuracy", action="store_true", help="skip the equal-accuracy RK45 run (≈ 80 s)")
     a = p.parse_args()
-    res = run(a.repeats, aircraft=not a.no_aircraft)
+    res = run(a.repeats, aircraft=not a.no_aircraft, equal_accuracy=not a.no_equal_accuracy)
     if a.json:
         print(json.dumps(res, indent=1))
         return

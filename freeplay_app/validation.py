@@ -469,7 +469,7 @@ def write_document(path: str) -> None:
         lco.append(f"| {p['speed_m_s']:g} | {p['time_domain_deg']:.3f} | {p['describing_function_deg']:.3f} | "
                    f"{p['status']} |")
     bench = runpy.run_path(str(Path(__file__).resolve().parent.parent / "bench" / "solver_speed.py"),
-                           run_name="bench")["run"](repeats=5)
+                           run_name="bench")["run"](repeats=5, equal_accuracy=False)
     btab = ["| case | ours (ms) | baseline (ms) | speedup | error | baseline error |", "|---|---|---|---|---|---|"]
     for c in bench["cases"]:
         btab.append(f"| {c['name']} | {c['time_s'] * 1e3:.1f} | {c['baseline_time_s'] * 1e3:.0f} | "
