@@ -22,7 +22,8 @@ import numpy as np
 
 __all__ = [
     "Planform", "ControlPlanform", "SurfaceStructure", "ControlSurfaceSpec", "VlaParameters",
-    "DEFAULT_ACTUATOR_AREAS_M2", "CUTOFF_HZ", "SEAT_GRID", "CONTROL_SURFACES", "ACTUATED_SURFACES",
+    "DEFAULT_ACTUATOR_AREAS_M2", "SIZED_ACTUATOR_AREAS_M2", "CUTOFF_HZ", "SEAT_GRID", "CONTROL_SURFACES",
+    "ACTUATED_SURFACES",
 ]
 
 #: Upper frequency of the modes used in checks and the modal summary [Hz]
@@ -34,20 +35,28 @@ SEAT_GRID = 1901
 ACTUATED_SURFACES = ("aileron_left", "aileron_right", "elevator", "rudder")
 #: All control surfaces (flaps locked).
 CONTROL_SURFACES = ACTUATED_SURFACES + ("flap_left", "flap_right")
-#: Default actuator rod areas [m²]: the smallest flutter-free areas of thesis
-#: 4.1.2 (``models/aero/actuator_sizing.py``, ``docs/vla_aero.md``): rudder,
-#: then elevator, then ailerons, each with the others at these areas; from the
-#: stiffest down to the first failure, bisection to a ratio of 1.1, rounded up
-#: to 2 significant digits in mm².  Rudder 20 mm²: 19.2 mm² is flutter-free,
-#: 17.6 mm² flutters (a band ≈ 3-19 mm², rotation mode 22-36 Hz, with the
-#: 0.61 mm² ailerons, Mach 0.3 / 15,000 ft; below it the rudder is free of
-#: flutter again).  Elevator 4.9 mm²: 4.49 mm² flutters.  Aileron 0.61 mm²:
-#: no flutter down to the physical floor (rotation mode at 14.56 Hz, the
-#: thesis's softest surface), so that floor, not a flutter limit.
-#: History: aileron the thesis's 5 mm², elevator 13 mm² and rudder 0.67 mm²
-#: (rotation modes near thesis Table 4.7), then rudder 67 mm² for the
-#: unbalanced rudder (its fin/rudder flutter at ≈ 40 Hz).
-DEFAULT_ACTUATOR_AREAS_M2 = {"aileron": 0.61e-6, "elevator": 4.9e-6, "rudder": 20.0e-6}
+#: Default actuator rod areas [m²], from the flutter-free sizing of thesis
+#: 4.1.2 (``models/aero/actuator_sizing.py``, ``docs/vla_aero.md``).  The
+#: starting areas were: aileron the thesis's 5 mm²; elevator 13 mm² and rudder
+#: 0.67 mm², chosen so that their rotation modes sat near thesis Table 4.7
+#: (52 Hz, 14.6 Hz).  The sizing scan (area ratios 0.1-100) kept the aileron
+#: and the elevator (flutter-free at every larger ratio) and raised the rudder
+#: ×100 to 67 mm²: with 0.67 mm² the nominal aircraft flutters in most of the
+#: envelope (fin/rudder branch at ≈ 40 Hz), ×30 still flutters.
+#: They are kept although the refined sizing procedure (bisection to 10 %, physical floor; 2026-12-14)
+#: finds smaller flutter-free areas, :data:`SIZED_ACTUATOR_AREAS_M2`: with those the elevator's nominal
+#: stiffness sits on its flutter boundary (nominal margin +0.13 at Mach 0.5 / 13,075 ft; 4.49 mm²
+#: flutters there; at half its stiffness the elevator flutters at +4 1/s), so an elevator-freeplay LCO
+#: of the bush aircraft can only stop growing where the equivalent stiffness is nearly the nominal one:
+#: with 0.5° freeplay and a 1° start it grew past the divergence bound (100°) at all five envelope points
+#: tried (docs/vla_aero.md, "Actuator sizing").  Which areas the study aircraft should carry is an open decision (issue 5's notes).
+DEFAULT_ACTUATOR_AREAS_M2 = {"aileron": 5.0e-6, "elevator": 13.0e-6, "rudder": 67.0e-6}
+#: The smallest flutter-free areas found by ``models.aero.actuator_sizing`` (rudder, then elevator,
+#: then ailerons; a fixed point of the procedure): rudder 20 mm² (19.2 free, 18.3 flutters: a rudder band
+#: that opens with the soft ailerons), elevator 4.9 mm² (4.49 flutters), aileron 0.61 mm² (the physical
+#: floor, rotation mode 14.56 Hz; no flutter above it).  Build with ``actuator_areas=`` (a new GAF table:
+#: ≈ 5 min of DLM, then cached).
+SIZED_ACTUATOR_AREAS_M2 = {"aileron": 0.61e-6, "elevator": 4.9e-6, "rudder": 20.0e-6}
 
 
 @dataclass(frozen=True)

@@ -258,22 +258,22 @@ def actuator():
     return models.build("vla-actuator")
 
 
-def test_default_areas_are_the_sized_ones(actuator):
-    # docs/vla_aero.md "Actuator sizing": the defaults are the smallest flutter-free areas (rudder, elevator:
-    # bisection to the ratio 1.1, rounded up; their bisection's fluttering end is within 0.87 x the default)
-    # or the physical floor (ailerons: rotation mode at the thesis's 14.56 Hz), checked at the six envelope
-    # corners with the other surfaces at their defaults
-    from models.aero.actuator_sizing import (FLOOR_ROTATION_HZ, RESOLUTION, envelope_min_margin,
-                                             rotation_frequency_hz)
+def test_sizing_bounds_the_elevator_in_the_default_basis(actuator):
+    # docs/vla_aero.md "Actuator sizing", first pass (basis 67 / 13 / 5 mm², rudder at its 1.1 mm² floor,
+    # ailerons at 5 mm²): the elevator is flutter-free at 4.9 mm² and flutters at 4.49 mm² at the six
+    # envelope corners (a rod area is the element's stiffness ratio in the fictitious-mass basis)
+    from models.aero.actuator_sizing import envelope_min_margin
     from models.aero.envelope import ENVELOPE
     from models.aero.vla_model import SURFACE_ELEMENTS
+    from models.vla import DEFAULT_ACTUATOR_AREAS_M2 as base
     corners = [tuple(p) for p in ENVELOPE[:-1].tolist()]
     mg, _ = envelope_min_margin(actuator, {}, corners)
-    assert mg is None or mg > 0                                   # the nominal envelope is flutter-free
-    for surf in ("rudder", "elevator"):                           # a little softer flutters
-        mg, at = envelope_min_margin(actuator, {e: 0.87 for e in SURFACE_ELEMENTS[surf]}, corners,
-                                     stop_at_flutter=True)
-        assert mg is not None and mg <= 0, (surf, mg, at)
-    names = SURFACE_ELEMENTS["aileron"]
-    assert rotation_frequency_hz(actuator, {}, names) >= FLOOR_ROTATION_HZ
-    assert rotation_frequency_hz(actuator, {e: 1 / RESOLUTION for e in names}, names) < FLOOR_ROTATION_HZ
+    assert mg is None or mg > 0                                   # the default envelope is flutter-free
+
+    def ratios(elevator_m2):
+        areas = {**base, "rudder": 1.1e-6, "elevator": elevator_m2}
+        return {e: areas[s] / base[s] for s in ("rudder", "elevator", "aileron") for e in SURFACE_ELEMENTS[s]}
+    mg, at = envelope_min_margin(actuator, ratios(4.9e-6), corners)
+    assert mg is None or mg > 0, (mg, at)
+    mg, at = envelope_min_margin(actuator, ratios(4.49e-6), corners, stop_at_flutter=True)
+    assert mg is not None and mg <= 0, (mg, at)

@@ -168,3 +168,21 @@ def test_canonical_modes_do_not_depend_on_the_solver_basis():
     # still M-orthonormal, same span per eigenvalue
     np.testing.assert_allclose(ref.T @ m @ ref, np.eye(n), atol=1e-12)
     np.testing.assert_allclose(np.abs(ref[:, 3:].T @ m @ phi[:, 3:]), np.eye(n - 3), atol=1e-12)
+
+
+def test_canonical_modes_keep_a_soft_mode_out_of_the_rigid_body_cluster():
+    """A soft fictitious-mass mode just above the rigid-body modes (0.027 Hz against max ω² ≈ 8e5, the sized
+    VLA bush basis) is its own eigenvalue, not part of the repeated zero: canonical_modes leaves it alone."""
+    import numpy as np
+
+    from models.fem import canonical_modes
+    rng = np.random.default_rng(5)
+    n = 8
+    m = np.eye(n)
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    w2 = np.array([-4e-7, 1e-7, 3e-7, 0.0286, 0.065, 40.0, 5e3, 8e5])
+    out = canonical_modes(w2, q, m)
+    # the soft modes (columns 3, 4) and the others are unchanged up to sign; the zero cluster keeps its span
+    for j in range(3, n):
+        assert abs(abs(out[:, j] @ q[:, j]) - 1.0) < 1e-12
+    np.testing.assert_allclose(np.abs(np.linalg.svd(out[:, :3].T @ q[:, :3])[1]), 1.0, atol=1e-12)

@@ -92,8 +92,7 @@ def test_backups_identical_for_two_actuator_areas_and_rod_formula():
 
 
 def test_aileron_actuator_is_the_thesis_rod():
-    # the thesis's 5 mm² rod (the default aileron area is the sized one, docs/vla_aero.md)
-    t = control_loop_tables(VlaParameters(), {**DEFAULT_ACTUATOR_AREAS_M2, "aileron": 5.0e-6})["aileron_left"]
+    t = control_loop_tables(VlaParameters(), DEFAULT_ACTUATOR_AREAS_M2)["aileron_left"]
     # thesis 4.1.2: E 65500 N/mm2, L 258.77 mm, r 44 mm, A 5 mm2 -> 2.45e6 N mm/rad; total 1.46e6 N mm/rad
     assert t.original.actuator_stiffness == pytest.approx(2.45e3, rel=2e-3)
     assert t.total == pytest.approx(1.46e3, rel=3e-3)
@@ -109,8 +108,9 @@ def test_fictitious_mass_basis_meets_thesis_thresholds(structures, variant):
         assert c["rigid_subspace_mac"] >= 0.99, name
         n_rigid = sum(c["rigid"])
         assert n_rigid == 6 + {"nominal": 0, "elevator-free": 1, "rudder-free": 1, "ailerons-free": 2}[name]
-        # enough elastic modes below the 58 Hz cut-off for the comparison to mean something; with both
-        # ailerons free their two rotation modes become rigid-body modes, hence the lower bound 9
+        # enough elastic modes below the 58 Hz cut-off for the comparison to mean something: 11 nominal;
+        # the sized 67 mm² rudder rod puts the rudder rotation mode above the cut-off, and with both
+        # ailerons free their two rotation modes become rigid-body modes -> 9 left in that case
         assert sum(1 for f in c["direct_hz"] if f > 1.0) >= 9
 
 
@@ -128,7 +128,8 @@ def test_bush_vs_actuator_mac():
 
 
 #: the areas before the flutter-free sizing (``models/vla/geometry.py``): chosen so that the mode table
-#: resembles thesis Table 4.7; the sizing (docs/vla_aero.md) then set the smallest flutter-free areas
+#: resembles thesis Table 4.7; the sizing then raised the rudder rod ×100, which moves the rudder
+#: rotation mode above the 58 Hz cut-off
 UNSIZED_AREAS_M2 = {"aileron": 5.0e-6, "elevator": 13.0e-6, "rudder": 0.67e-6}
 
 
