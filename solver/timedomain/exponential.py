@@ -543,42 +543,63 @@ def _xi_beyond(vxi, z, nh, state_bound):
 
 
 @njit(cache=True)
-def _settled(z, lam, g, r, rh, vbound, m, lo, hi, tol, hinge_bound, state_bound, cfac):
-    """True if the free motion from z (every element inside its gap, u ≡ 0) stays there for good.
-
-    With every Re λ < 0 the modal coordinates are z_i(τ) = e^{λ_i τ} c_i − g_i/λ_i
-    (c_i = z_i + g_i/λ_i, returned in ``cfac``), so each readout lies within
-    Σ_i |r_ai c_i| of its final value for all τ ≥ 0: if that band is inside every
-    element's gap (by ``tol``) and the hinge and state bounds hold on it, no
-    event can happen any more and the rest of the run is the closed form.
-    """
+def _settled_constants(lam, g, r, rh, vbound, m):
+    """The per-reference parts of :func:`_settled`: (stable, g/λ, final δ of the m rows, Σ|rh||g/λ| per
+    element, Σ vbound |g/λ|); ``stable`` False (some Re λ ≥ 0): the motion can never be shown to settle."""
     nh = lam.size
+    ginf = np.zeros(nh, np.complex128)
+    d_inf = np.zeros(m)
+    hg = np.zeros(rh.shape[0])
+    vg = 0.0
     for i in range(nh):
         if not lam[i].real < 0.0:
-            return False
-        cfac[i] = z[i] + g[i] / lam[i]
+            return False, ginf, d_inf, hg, vg
+        ginf[i] = g[i] / lam[i]
     for j in range(m):
-        d_inf = 0.0
+        for i in range(nh):
+            d_inf[j] -= (r[j, i] * ginf[i]).real
+    for e in range(rh.shape[0]):
+        for i in range(nh):
+            hg[e] += abs(rh[e, i]) * abs(ginf[i])
+    for i in range(nh):
+        vg += vbound[i] * abs(ginf[i])
+    return True, ginf, d_inf, hg, vg
+
+
+@njit(cache=True)
+def _settled(z, ginf, d_inf, hg, vg, r, rh, vbound, m, lo, hi, tol, hinge_bound, state_bound, cfac):
+    """True if the free motion from z (every element inside its gap, u ≡ 0) stays there for good.
+
+    With every Re λ < 0 (:func:`_settled_constants`) the modal coordinates are
+    z_i(τ) = e^{λ_i τ} c_i − g_i/λ_i (c_i = z_i + g_i/λ_i, returned in ``cfac``),
+    so each readout lies within Σ_i |r_ai c_i| of its final value for all τ ≥ 0:
+    if that band is inside every element's gap (by ``tol``) and the hinge and
+    state bounds hold on it, no event can happen any more and the rest of the
+    run is the closed form.
+    """
+    nh = ginf.size
+    for i in range(nh):
+        cfac[i] = z[i] + ginf[i]
+    for j in range(m):
         band = 0.0
         for i in range(nh):
-            d_inf -= (r[j, i] * g[i] / lam[i]).real
             band += abs(r[j, i] * cfac[i])
-        if not (d_inf + band < hi[j] - tol[j] and d_inf - band > lo[j] + tol[j]):
+        if not (d_inf[j] + band < hi[j] - tol[j] and d_inf[j] - band > lo[j] + tol[j]):
             return False
     for e in range(rh.shape[0]):
-        bnd = 0.0
+        bnd = hg[e]
         for i in range(nh):
-            bnd += abs(rh[e, i]) * (abs(cfac[i]) + abs(g[i] / lam[i]))
+            bnd += abs(rh[e, i]) * abs(cfac[i])
         if not bnd <= hinge_bound[e]:
             return False
-    bnd = 0.0
+    bnd = vg
     for i in range(nh):
-        bnd += vbound[i] * (abs(cfac[i]) + abs(g[i] / lam[i]))
+        bnd += vbound[i] * abs(cfac[i])
     return bnd <= state_bound
 
 
 @njit(cache=True)
-def _fill_settled(t, k, lam, g, cfac, z_out, rid_out, rid):
+def _fill_settled(t, k, lam, ginf, cfac, z_out, rid_out, rid):
     """Samples k+1 … of the settled free motion z(τ) = e^{λτ} c − g/λ, τ from t[k] (recurrence per sample,
     re-anchored by a direct exponential every 64 samples)."""
     nh = lam.size
@@ -599,7 +620,7 @@ def _fill_settled(t, k, lam, g, cfac, z_out, rid_out, rid):
             for i in range(nh):
                 w[i] *= est[i]
         for i in range(nh):
-            z_out[kk, i] = w[i] - g[i] / lam[i]
+            z_out[kk, i] = w[i] - ginf[i]
         rid_out[kk] = rid
 
 
@@ -650,6 +671,7 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
     ug_t = np.empty((ns, p))
     dn = np.empty(ns + 1)
     cfac = np.empty(nh, np.complex128)
+    stable, ginf, d_inf, hg, vg = _settled_constants(lam, g, r, rh, vbound, m)
     n_s = 12
     act_buf = np.empty(p, np.int64)
     arow_buf = np.empty(q, np.int64)
@@ -874,9 +896,9 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
                 return
             # every element inside its gap (u ≡ 0, the motion is the exact linear one): once it can
             # never leave, the remaining samples are the closed form (no more steps)
-            if na == 0 and k < nt - 1 and _settled(z, lam, g, r, rh, vbound, m, lo, hi, tol, hinge_bound,
-                                                   state_bound, cfac):
-                _fill_settled(t, k, lam, g, cfac, z_out, rid_out, rid)
+            if stable and na == 0 and k < nt - 1 and _settled(z, ginf, d_inf, hg, vg, r, rh, vbound, m, lo, hi,
+                                                              tol, hinge_bound, state_bound, cfac):
+                _fill_settled(t, k, lam, ginf, cfac, z_out, rid_out, rid)
                 ist[8] = k + 1                   # settled at sample k (0: not settled)
                 k = nt - 1
                 tc = t[k]

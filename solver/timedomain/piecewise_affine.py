@@ -82,7 +82,8 @@ def diagonalize(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, floa
     keep = real | up
     lam_k, v_k, pair = lam[keep], vec[:, keep], up[keep]
     # real basis: one column per real mode, two (Re v, Im v) per pair
-    col = np.cumsum(np.where(pair, 2, 1)) - np.where(pair, 2, 1)      # first column of each kept mode
+    width = np.where(pair, 2, 1)
+    col = np.cumsum(width) - width                                     # first column of each kept mode
     basis = np.empty(a.shape, float)
     basis[:, col] = v_k.real
     basis[:, col[pair] + 1] = v_k[:, pair].imag

@@ -69,17 +69,23 @@ def test_affine_crossing_times_match_closed_form():
     check_affine_crossing(run, t, tol_t1=1e-12, tol_t2=1e-11, tol_x_inside=1e-13, tol_x_arc=1e-12)
 
 
-def test_actuator_oscillator_matches_tight_rk():
-    # 1-DOF actuator law (series back-ups): not piecewise affine
-    m = oscillator(mass=1.0, k_free=5.0, k_hinge=400.0, c=0.2, freeplay=0.02, kind="actuator",
+def _actuator_oscillator_runs(c, speed=0.0, k_free=5.0):
+    """1-DOF actuator oscillator (series back-ups) started at 0.1 rad, 3 s: (t, ours, tight DOP853)."""
+    m = oscillator(mass=1.0, k_free=k_free, k_hinge=400.0, c=c, freeplay=0.02, kind="actuator",
                    backups=(800.0, 2000.0))
-    ss = _ss(m)
+    ss = _ss(m, speed=speed)
     x0 = np.zeros(ss.n_states)
     x0[0] = 0.1
     t = np.arange(0, 3.0 + 1e-12, 1e-3)
     b = _bounds(ss, x0)
     ours = integrate_exponential(ss, x0, t, "equivalent-stiffness", **b)
     ref = integrate_rk(ss, x0, t, "equivalent-stiffness", method="DOP853", rtol=1e-12, atol=1e-14, **b)
+    return t, ours, ref
+
+
+def test_actuator_oscillator_matches_tight_rk():
+    # 1-DOF actuator law (series back-ups): not piecewise affine
+    t, ours, ref = _actuator_oscillator_runs(c=0.2)
     assert len(ours.switch_times) == len(ref.switch_times) > 10
     np.testing.assert_allclose(ours.switch_times, ref.switch_times, atol=1e-10)
     np.testing.assert_allclose(ours.x[0], ref.x[0], atol=1e-10 * np.abs(ref.x[0]).max())
@@ -186,15 +192,7 @@ def test_decaying_run_settles_in_the_gap_and_keeps_the_closed_form():
     # damped actuator oscillator with a spring inside the gap: a few switches, then it decays inside the gap
     # for good; from then on the samples are the closed form (no steps), still equal to a tight RK run
     # (airspeed > 0 so that the lag state decays too; no aerodynamic force, rho = 0)
-    m = oscillator(mass=1.0, k_free=5.0, k_hinge=400.0, c=6.0, freeplay=0.02, kind="actuator",
-                   backups=(800.0, 2000.0))
-    ss = _ss(m, speed=10.0)
-    x0 = np.zeros(ss.n_states)
-    x0[0] = 0.1
-    t = np.arange(0, 3.0 + 1e-12, 1e-3)
-    b = _bounds(ss, x0)
-    ours = integrate_exponential(ss, x0, t, "equivalent-stiffness", **b)
-    ref = integrate_rk(ss, x0, t, "equivalent-stiffness", method="DOP853", rtol=1e-12, atol=1e-14, **b)
+    t, ours, ref = _actuator_oscillator_runs(c=6.0, speed=10.0)
     assert ours.settled_at is not None and 0.0 < ours.settled_at < 1.5
     assert len(ours.switch_times) == len(ref.switch_times) >= 2
     assert max(ours.switch_times) < ours.settled_at
@@ -202,7 +200,4 @@ def test_decaying_run_settles_in_the_gap_and_keeps_the_closed_form():
     assert np.all(np.abs(ours.x[0, after]) < 0.02)
     np.testing.assert_allclose(ours.x[0], ref.x[0], atol=1e-10 * np.abs(ref.x[0]).max())
     # without a spring inside the gap the free motion has a zero eigenvalue: no bound, no settling
-    m0 = oscillator(mass=1.0, k_free=0.0, k_hinge=400.0, c=1.0, freeplay=0.02, kind="actuator",
-                    backups=(800.0, 2000.0))
-    ss0 = _ss(m0, speed=10.0)
-    assert integrate_exponential(ss0, x0, t, "equivalent-stiffness", **_bounds(ss0, x0)).settled_at is None
+    assert _actuator_oscillator_runs(c=1.0, speed=10.0, k_free=0.0)[1].settled_at is None
