@@ -318,7 +318,7 @@ def _spline_rigid_body():
         tolerance_kind="absolute", details=res)]
 
 
-THESIS_FM = ("Thesis (seed 000) Tables 4.9-4.16: fictitious-mass modes vs direct Nastran modes, frequency error "
+THESIS_FM = ("Thesis (Aydın 2023) Tables 4.9-4.16: fictitious-mass modes vs direct Nastran modes, frequency error "
              "about 1 % or less, MAC 1.00, for nominal, elevator-, rudder- and all-ailerons-free stiffness")
 
 
@@ -352,7 +352,7 @@ def _bush_vs_actuator():
     from models.vla.checks import bush_vs_actuator
     d = bush_vs_actuator()
     return [ValidationRow("bush-vs-actuator-mac", d["min_mac"], 1.0, "min MAC, elastic modes below the cut-off",
-                          0.01, "Thesis (seed 000) Table 4.8: bush vs actuator implemented GFEM, MAC 1.00, "
+                          0.01, "Thesis (Aydın 2023) Table 4.8: bush vs actuator implemented GFEM, MAC 1.00, "
                           "frequency differences up to 1.07 %", tolerance_kind="absolute", details=d)]
 
 
@@ -364,7 +364,7 @@ def _backup_identification():
     return [ValidationRow(
         "backup-stiffness-identification", float(worst), 0.0,
         "max relative change of the back-up stiffnesses between two actuator areas (x100)", 1e-3,
-        "Thesis (seed 000) Tables 4.2-4.3: back-ups identified with 500 and 5 mm2 actuators are identical",
+        "Thesis (Aydın 2023) Tables 4.2-4.3: back-ups identified with 500 and 5 mm2 actuators are identical",
         tolerance_kind="absolute", details={"surfaces": d, "rod_formula": rod_formula_check()})]
 
 
