@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 __all__ = ["Rule", "RULES", "check", "bounds", "rule", "check_count", "MAX_SPEEDS", "MAX_GRID_POINTS",
-           "MAX_SAMPLES", "MAX_MAP_POINTS"]
+           "MAX_SAMPLES", "MAX_MAP_POINTS", "MAX_SWEEP_POINTS"]
 
 from solver.pk import MAX_SPEEDS            # noqa: E402  the most speeds of one p-k / DF / sweep request
 from solver.timedomain import MAX_SAMPLES   # noqa: E402  the most output samples of one time-domain run
@@ -24,6 +24,8 @@ from solver.timedomain import MAX_SAMPLES   # noqa: E402  the most output sample
 MAX_GRID_POINTS = 5000
 #: the most matched points of one flutter map (a p-k sweep of ~70 speeds each: ~0.3 s per point)
 MAX_MAP_POINTS = 150
+#: the most points of one sweep definition (freeplay_app.core.sweep; ~0.1-1 s of work each)
+MAX_SWEEP_POINTS = 20000
 
 
 @dataclass(frozen=True)
