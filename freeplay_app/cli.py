@@ -310,14 +310,132 @@ def cmd_df(args):
     _print(doc, args.json, human)
 
 
-def cmd_sweep(args):
-    _, doc = jobs.sweep(_case(args), _speeds_of(args, "sweep"), FLAGS)
+#: the flags of the speeds shorthand of ``freeplay sweep`` (not combined with a definition file)
+_SWEEP_SHORTHAND = ("model", "element_kind", "density", "mach", "freeplay_deg", "speeds", "surface", "duration", "dt",
+                    "disturbance", "disturbance_amplitude", "mode", "gap_offset_deg", "preload_nm",
+                    "hinge_moment_limit_nm")
+#: the rows of the speeds shorthand (its output before sweep definitions)
+_SPEED_ROW = (("speed_m_s", "speed_m_s"), ("status", "lco_status"), ("period_multiplicity", "period_multiplicity"),
+              ("hinge_amplitude_deg", "hinge_amplitude_deg"), ("hinge_rms_deg", "hinge_rms_deg"),
+              ("frequency_hz", "frequency_hz"), ("acceleration_rms_g", "acceleration_rms_g"),
+              ("diverged_at_s", "diverged_at_s"))
+
+
+def _tqdm_progress(label: str):
+    """``(progress(done, total), close())`` drawing a tqdm bar on stderr (only on a terminal)."""
+    from tqdm import tqdm
+    bar = tqdm(total=0, unit="pt", desc=label, disable=None, file=sys.stderr, leave=False)
+
+    def progress(done, total):
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+    return progress, bar.close
+
+
+def _engine_kw(args) -> dict:
+    serial = args.serial or (args.scheduler is None and args.workers is None and args.definition is None)
+    if args.serial and (args.scheduler is not None or args.workers is not None):
+        raise ValueError("--serial runs in this process: drop --scheduler / --workers")
+    return {"scheduler": args.scheduler, "workers": args.workers, "serial": serial}
+
+
+def _sweep_speeds(args):
+    """``freeplay sweep --model ... --speeds ...``: a sweep definition of the case over the speeds (in this process
+    unless --workers/--scheduler), printed as before definitions existed."""
+    from .core.case import load, require_element, resolve
+    from .core.engine import run_sweep
+    from .core.sweep import speeds_definition
+    case = _case(args)
+    m = load(case.model, case.element_kind)
+    require_element(m, "a sweep")
+    v = jobs.speeds_for(m, _speeds_of(args, "sweep"), FLAGS["speeds"])
+    if v is None:
+        raise ValueError(f"{FLAGS['speeds']} [m/s] are required")
+    for s in v:                                              # every check before the first run
+        resolve(case.replace(speed_m_s=float(s)), FLAGS)
+    if args.plot:
+        raise ValueError("--plot maps a Mach x altitude sweep: give a sweep definition file")
+    if len(set(float(s) for s in v)) < len(v):              # a repeated speed: the runs as given
+        _, doc = jobs.sweep(case, v, FLAGS)
+    else:
+        progress, close = _tqdm_progress("sweep")
+        try:
+            run = run_sweep(speeds_definition(case, v), args.results, progress=progress, **_engine_kw(args))
+        finally:
+            close()
+        for r in run.rows:
+            if r["status"] != "ok":
+                raise ValueError(f"{FLAGS['speeds']} {r['speed_m_s']:g}: {r['error']}")
+        doc = {"model": m.name, "freeplay_deg": case.freeplay_deg,
+               "rows": [{k: r[c] for k, c in _SPEED_ROW} for r in run.rows]}
 
     def human(d):
         for r in d["rows"]:
             print(f"{r['speed_m_s']:8.3f} m/s  {r['status']:16s}  RMS {r['hinge_rms_deg']:7.3f} deg  "
                   f"{r['frequency_hz']:7.3f} Hz")
     _print(doc, args.json, human)
+
+
+def cmd_sweep(args):
+    if args.definition is None:
+        return _sweep_speeds(args)
+    from pathlib import Path
+
+    from .core import sweep as _sweep
+    from .core.engine import run_sweep
+    given = [f"--{k.replace('_', '-')}" for k in _SWEEP_SHORTHAND if getattr(args, k) != args.shorthand_defaults[k]]
+    if given:
+        raise ValueError(f"{', '.join(given)}: the definition file {args.definition} sets the model and the points; "
+                         f"drop the flags or the file")
+    defn = _sweep.load(args.definition)
+    out = None
+    if args.plot:
+        out = check_output_path(args.plot, "--plot")
+        if args.plot_output is not None:
+            numeric = [o for o in defn.kept_outputs if _sweep.OUTPUT_TYPES[o] in ("float64", "int64")]
+            if args.plot_output not in numeric:
+                raise ValueError(f"--plot-output must be one of {numeric} (the definition's numeric outputs), "
+                                 f"got {args.plot_output!r}")
+    results = args.results or str(Path(args.definition).with_suffix(".results"))
+    progress, close = _tqdm_progress("sweep")
+    try:
+        run = run_sweep(defn, results, progress=progress, **_engine_kw(args))
+    finally:
+        close()
+    if out is not None:
+        from . import sweep_map
+        from .core.case import load
+        m = load(defn.model, defn.element_kind)
+        names = sweep_map.map_outputs(run.rows)
+        if not names:
+            raise ValueError("--plot: the sweep has no numeric output with a value to map")
+        output = args.plot_output or names[0]
+        flutter_for = (sweep_map.flutter_for_model(defn.model, defn.element_kind)
+                       if m.meta.get("kind") == "aircraft" else None)
+        html = sweep_map.map_html(run.rows, output, (m.meta.get("envelope") or {}).get("boundary"), flutter_for,
+                                  title=f"{m.name}: {sweep_map.output_label(output)}")
+        out.write_text(html, encoding="utf-8")
+    doc = {"definition": str(args.definition), "model": defn.model, **run.summary(),
+           "plot": None if out is None else str(out), "rows": run.rows}
+
+    def human(d):
+        print(f"{d['definition']}: {d['model']}, {d['total']} points: {d['computed']} computed, {d['skipped']} "
+              f"already in the results, {d['failed']} failed ({d['time_s']:.1f} s, {d['workers']} worker(s), "
+              f"{d['batch_size']} point(s) per task)")
+        print(f"  results: {d['folder']}")
+        bad = [r for r in d["rows"] if r["status"] != "ok"]
+        for r in bad[:5]:
+            print(f"  failed point {r['point_index']}: {r['error']}")
+        if len(bad) > 5:
+            print(f"  ... {len(bad) - 5} more failed points (column error of the results)")
+        if d["lost"]:
+            print(f"  {d['lost']} points lost with their workers: run the command again to compute them")
+        if d["plot"]:
+            print(f"  map: {d['plot']}")
+    _print(doc, args.json, human)
+    if run.lost:
+        sys.exit(1)
 
 
 class ProgressBar:
@@ -546,12 +664,29 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--surface", default=None, help="the surface whose freeplay is studied; " + surface_help)
     sp.set_defaults(func=cmd_df)
 
-    sp = sub.add_parser("sweep", help="time-domain runs over speeds (regime map)")
+    sp = sub.add_parser("sweep", help="a sweep definition (TOML) on dask, resumable; or time-domain runs over "
+                                      "speeds (--model/--speeds shorthand)",
+                        description="freeplay sweep SWEEP.toml runs a sweep definition (docs/sweeps.md) on a local "
+                                    "dask cluster (or --scheduler), rows to a resumable results folder. Without a "
+                                    "file: time-domain runs of one case over --speeds (the regime map).")
+    sp.add_argument("definition", nargs="?", default=None, help="sweep definition TOML file (docs/sweeps.md)")
     model_opts(sp)
     air_opts(sp, freeplay=True, speeds=True)
     sp.add_argument("--surface", default=None, help="control surface with freeplay; " + surface_help)
     run_opts(sp)
-    sp.set_defaults(func=cmd_sweep)
+    sp.add_argument("--results", default=None,
+                    help="results folder (default: the definition's name with .results; resumed if it holds this "
+                         "definition's rows)")
+    sp.add_argument("--scheduler", default=None, help="dask scheduler address tcp://host:port (default: a local "
+                                                      "cluster)")
+    sp.add_argument("--workers", type=_integer("--workers"), default=None,
+                    help="worker processes of the local cluster (default: CPU count)")
+    sp.add_argument("--serial", action="store_true", help="run in this process (no dask)")
+    sp.add_argument("--plot", default=None, metavar="MAP.html",
+                    help="write a heat map of --plot-output over Mach x altitude with the zero-stiffness flutter "
+                         "regions")
+    sp.add_argument("--plot-output", default=None, help="output the map colours (default: the first numeric one)")
+    sp.set_defaults(func=cmd_sweep, shorthand_defaults={k: sp.get_default(k) for k in _SWEEP_SHORTHAND})
 
     sp = sub.add_parser("model", help="modal summary of a model (the VLA stick model: modes, control loop, "
                                       "fictitious-mass check)")

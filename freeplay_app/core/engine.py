@@ -39,7 +39,8 @@ from .case import SURFACE_ALL, Case, load, resolve, surface_elements
 from .rules import check
 from .sweep import CASE_FIELDS, SweepDefinition, case_of, points
 
-__all__ = ["SweepRun", "run_sweep", "executor", "compute_point", "run_batch", "RETRIES", "auto_batch_size"]
+__all__ = ["SweepRun", "run_sweep", "executor", "compute_point", "run_batch", "RETRIES", "auto_batch_size",
+           "local_cluster"]
 
 #: times dask reruns a task whose worker died (or that raised outside the per-point guard)
 RETRIES = 3
@@ -273,15 +274,24 @@ def auto_batch_size(n_points: int, n_workers: int) -> int:
 
 
 # ---------------------------------------------------------------- the cluster
+def local_cluster(workers: int | None = None):
+    """A ``distributed.LocalCluster`` of ``workers`` processes (default: CPU count), one thread each, no dashboard
+    (its health endpoint on a random port), scheduler on a random port."""
+    import logging
+
+    from distributed import LocalCluster
+    n = (os.cpu_count() or 1) if workers is None else check("workers", workers, "workers", integer=True)
+    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                        scheduler_port=0, scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+
+
 @contextlib.contextmanager
 def _client(scheduler: str | None = None, workers: int | None = None, client=None):
     """A dask.distributed Client: ``client`` itself, one connected to ``scheduler``, or a new LocalCluster."""
     if client is not None:
         yield client
         return
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if scheduler is not None:
         if not isinstance(scheduler, str) or "://" not in scheduler:
             raise ValueError(f"scheduler must be an address like tcp://host:8786, got {scheduler!r}")
@@ -294,9 +304,7 @@ def _client(scheduler: str | None = None, workers: int | None = None, client=Non
         finally:
             c.close()
         return
-    n = (os.cpu_count() or 1) if workers is None else check("workers", workers, "workers", integer=True)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           scheduler_port=0, silence_logs=logging.ERROR)
+    cluster = local_cluster(workers)
     c = Client(cluster)
     try:
         yield c

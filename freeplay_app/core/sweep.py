@@ -55,7 +55,8 @@ from .case import DISTURBANCES, Case
 from .rules import MAX_SWEEP_POINTS, RULES, check, check_count
 
 __all__ = ["SweepDefinition", "load", "points", "point_id", "ANALYSES", "OUTPUTS", "COMMON_OUTPUTS",
-           "CASE_FIELDS", "OUTPUT_TYPES", "definition_hash", "analysis_outputs", "case_of"]
+           "CASE_FIELDS", "OUTPUT_TYPES", "definition_hash", "analysis_outputs", "case_of",
+           "speeds_definition", "SPEEDS_OUTPUTS"]
 
 #: the case fields a point may set (every field of :class:`~freeplay_app.core.case.Case`)
 CASE_FIELDS = tuple(f.name for f in fields(Case))
@@ -389,3 +390,18 @@ def points(defn: SweepDefinition) -> list[dict]:
 def case_of(point: Mapping) -> Case:
     """The :class:`~freeplay_app.core.case.Case` of a point dict."""
     return Case(**{k: v for k, v in point.items() if k in CASE_FIELDS and v is not None})
+
+
+#: the outputs of a speeds sweep (``freeplay sweep --model ... --speeds ...``)
+SPEEDS_OUTPUTS = ("lco_status", "period_multiplicity", "hinge_amplitude_deg", "hinge_rms_deg", "frequency_hz",
+                  "acceleration_rms_g", "diverged_at_s")
+
+
+def speeds_definition(case: Case, speeds) -> SweepDefinition:
+    """The sweep definition of kind "speeds": time-domain runs of ``case`` over ``speeds`` [m/s]
+    (the case's own fields, those not at their defaults, as the base)."""
+    default = Case()
+    base = {k: getattr(case, k) for k in CASE_FIELDS
+            if k not in ("model", "element_kind", "speed_m_s") and getattr(case, k) != getattr(default, k)}
+    return SweepDefinition(model=case.model, element_kind=case.element_kind, analyses=("lco",),
+                           outputs=SPEEDS_OUTPUTS, base=base, grid={"speed_m_s": [float(s) for s in speeds]})

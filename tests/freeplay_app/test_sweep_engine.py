@@ -8,7 +8,7 @@ import signal
 import pytest
 
 from freeplay_app.core import results
-from freeplay_app.core.engine import executor, run_sweep
+from freeplay_app.core.engine import executor, local_cluster, run_sweep
 from freeplay_app.core.sweep import SweepDefinition
 
 from test_sweep_results import same_rows  # noqa: E402  (tests/freeplay_app is on sys.path)
@@ -23,9 +23,8 @@ FIFTY = SweepDefinition(model="airfoil", analyses=("lco", "df"), base={"duration
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                           scheduler_port=0)
+    from distributed import Client
+    cluster = local_cluster(2)
     c = Client(cluster)
     yield c
     c.close()
