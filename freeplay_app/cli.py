@@ -384,7 +384,12 @@ def cmd_sweep(args):
 
     from .core import sweep as _sweep
     from .core.engine import run_sweep
-    given = [f"--{k.replace('_', '-')}" for k in _SWEEP_SHORTHAND if getattr(args, k) != args.shorthand_defaults[k]]
+    def differs(v, default):
+        if isinstance(v, np.ndarray) or isinstance(default, np.ndarray):
+            return not (isinstance(v, np.ndarray) and isinstance(default, np.ndarray) and np.array_equal(v, default))
+        return v != default
+    given = [f"--{k.replace('_', '-')}" for k in _SWEEP_SHORTHAND
+             if differs(getattr(args, k), args.shorthand_defaults[k])]
     if given:
         raise ValueError(f"{', '.join(given)}: the definition file {args.definition} sets the model and the points; "
                          f"drop the flags or the file")
@@ -392,8 +397,15 @@ def cmd_sweep(args):
     out = None
     if args.plot:
         out = check_output_path(args.plot, "--plot")
+        if not all(p.get("mach") is not None and p.get("altitude_ft") is not None for p in _sweep.points(defn)):
+            raise ValueError("--plot maps over Mach x altitude: every point needs mach and altitude_ft "
+                             "([envelope], or grid/base mach and altitude_ft)")
+        numeric = [o for o in defn.kept_outputs
+                   if _sweep.OUTPUT_TYPES[o] in ("float64", "int64") and o not in _sweep.COMMON_OUTPUTS]
+        if not numeric:
+            raise ValueError(f"--plot: the definition keeps no numeric output to map "
+                             f"(outputs {list(defn.kept_outputs)})")
         if args.plot_output is not None:
-            numeric = [o for o in defn.kept_outputs if _sweep.OUTPUT_TYPES[o] in ("float64", "int64")]
             if args.plot_output not in numeric:
                 raise ValueError(f"--plot-output must be one of {numeric} (the definition's numeric outputs), "
                                  f"got {args.plot_output!r}")
@@ -408,9 +420,7 @@ def cmd_sweep(args):
         from .core.case import load
         m = load(defn.model, defn.element_kind)
         names = sweep_map.map_outputs(run.rows)
-        if not names:
-            raise ValueError("--plot: the sweep has no numeric output with a value to map")
-        output = args.plot_output or names[0]
+        output = args.plot_output or (names[0] if names else numeric[0])
         flutter_for = (sweep_map.flutter_for_model(defn.model, defn.element_kind)
                        if m.meta.get("kind") == "aircraft" else None)
         html = sweep_map.map_html(run.rows, output, (m.meta.get("envelope") or {}).get("boundary"), flutter_for,

@@ -32,7 +32,7 @@ _NOT_PANEL = {"mach", "altitude_ft", "model", "element_kind", "point_id", "point
 
 
 def output_label(name: str) -> str:
-    """``allowable_freeplay_deg`` → ``allowable freeplay (deg)``; ``flutter_margin`` → ``flutter margin (Vf/V - 1)``."""
+    """A label with its unit: ``allowable_freeplay_deg`` → ``allowable freeplay (deg)``."""
     if name == "flutter_margin":
         return "flutter margin (Vf/V - 1)"
     for suffix, unit in _UNITS:
@@ -106,7 +106,8 @@ def sweep_map(rows: list[dict], output: str, boundary=None, flutter: list | None
         color=hv.dim(output), cmap=cmap, colorbar=True, line_color="white", line_width=0.5, tools=["hover"],
         hover_tooltips=tips, clabel=output_label(output))]
     if bad:
-        layers.append(hv.Rectangles(bad, [MACH, ALTITUDE, "x1", "y1"], vd, label="no value (e.g. no LCO) or failed").opts(
+        layers.append(hv.Rectangles(bad, [MACH, ALTITUDE, "x1", "y1"], vd,
+                                    label="no value (e.g. no LCO) or failed").opts(
             color="#bbbbbb", line_color="white", tools=["hover"], hover_tooltips=tips))
     if boundary is not None and len(boundary):
         b = np.asarray(boundary, float)
@@ -143,9 +144,9 @@ def map_html(rows: list[dict], output: str, boundary=None, flutter_for: Callable
     """Standalone HTML (Bokeh resources inlined, works offline) of :func:`sweep_map_layout`."""
     from bokeh.embed import file_html
     from bokeh.resources import INLINE
-    if output not in map_outputs(rows):
-        raise ValueError(f"plot output must be one of {map_outputs(rows)} (numeric outputs with a value), "
-                         f"got {output!r}")
+    numeric = [k for k in (rows[0] if rows else {}) if OUTPUT_TYPES.get(k) in ("float64", "int64")]
+    if output not in numeric:
+        raise ValueError(f"plot output must be one of {numeric} (the sweep's numeric outputs), got {output!r}")
     layout = sweep_map_layout(rows, output, boundary, flutter_for)
     return file_html(hv.render(layout, backend="bokeh"), INLINE, title)
 

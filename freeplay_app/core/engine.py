@@ -227,6 +227,9 @@ def compute_point(point: Mapping, analyses, registry=None) -> dict:
     """
     case: Case = case_of(point)
     need = any(a != "flutter_margin" for a in analyses)
+    if not need and case.surface not in (None, SURFACE_ALL) and case.freeplay_deg is None:
+        # the flutter margin does not depend on the freeplay, which resolve asks for with a surface
+        case = case.replace(freeplay_deg=1.0)
     rc = resolve(case, _FLAGS, need_element=need, registry=registry)
     out = {"element": rc.element, "point_speed_m_s": rc.speed_m_s, "point_density_kg_m3": rc.density_kg_m3,
            "gaf_mach": rc.gaf_mach}

@@ -32,7 +32,7 @@ The TOML file (read with :mod:`tomllib`)::
 
     [envelope]                           # optional, envelope models
     altitude_step_ft = 2500.0
-    mach_step = 0.1
+    mach_step = 0.1                      # or mach = [0.3, 0.5] / mach = "gaf" (the tabulated GAF Mach numbers)
 
     [grid]                               # optional
     surface = ["aileron", "elevator", "rudder"]
@@ -87,7 +87,7 @@ OUTPUT_TYPES = {**{k: "float64" for a in OUTPUTS.values() for k in a},
                 "lco_warnings": "string", "df_branches": "int64", "flutters": "bool", "flutter_mode": "string",
                 "allowable_status": "string"}
 
-_ENVELOPE_KEYS = ("altitude_step_ft", "mach_step")
+_ENVELOPE_KEYS = ("altitude_step_ft", "mach_step", "mach")
 _TOP_KEYS = ("model", "element_kind", "analyses", "outputs", "batch_size", "base", "grid", "cases", "envelope")
 _CHOICES = {"disturbance": DISTURBANCES}
 
@@ -177,7 +177,9 @@ class SweepDefinition:
     cases : tuple of dict
         Explicit case-field dicts (product with the grid).
     envelope : dict, optional
-        ``{"altitude_step_ft": ft, "mach_step": M}``: the (Mach, altitude) grid inside the model's envelope.
+        ``{"altitude_step_ft": ft, "mach_step": M}`` or ``{"altitude_step_ft": ft, "mach": [M, ...] or "gaf"}``:
+        the (Mach, altitude) grid inside the model's envelope (``"gaf"``: the tabulated GAF Mach numbers, the
+        grid of ``freeplay limits``).
     batch_size : int, optional
         Points per task (default: automatic, a few per task).
     """
@@ -250,6 +252,16 @@ class SweepDefinition:
             ms = self.envelope.get("mach_step", 0.1)
             if isinstance(ms, bool) or not isinstance(ms, (int, float)) or not 0.01 <= ms <= 1.0:
                 raise ValueError(f"envelope.mach_step must be a number 0.01-1, got {ms!r}")
+            mach = self.envelope.get("mach")
+            if mach is not None:
+                if "mach_step" in self.envelope:
+                    raise ValueError("envelope: give mach (the Mach numbers) or mach_step, not both")
+                if mach != "gaf":
+                    if isinstance(mach, str) or not isinstance(mach, (list, tuple)) or not mach:
+                        raise ValueError(f"envelope.mach must be \"gaf\" (the tabulated GAF Mach numbers) or a list "
+                                         f"of Mach numbers, got {mach!r}")
+                    for i, x in enumerate(mach):
+                        check("mach", x, f"envelope.mach[{i}]")
             for k in ("mach", "altitude_ft", "speed_m_s", "density_kg_m3"):
                 if k in self.grid or any(k in c for c in self.cases):
                     raise ValueError(f"grid/cases {k}: the envelope sets the flight point (Mach, altitude); "
@@ -353,6 +365,14 @@ def _envelope_points(defn: SweepDefinition) -> list[dict]:
     m = _case.load(defn.model, defn.element_kind)
     if not env.has_envelope(m):
         raise ValueError(f"envelope: {m.name} has no flight envelope (Mach/altitude); use grid speed_m_s")
+    step = float(defn.envelope.get("altitude_step_ft", 2500.0))
+    mach = defn.envelope.get("mach")
+    if mach is not None:
+        # the allowable-freeplay table's grid: these Mach numbers (or the tabulated GAF ones) x altitude steps
+        from .jobs import envelope_grid_points
+        fps = envelope_grid_points(m, step, None if mach == "gaf" else [float(x) for x in mach],
+                                   flag="envelope.altitude_step_ft")
+        return [{"mach": float(p.flight_mach), "altitude_ft": float(p.altitude_ft)} for p in fps]
     pts = envelope_map_points(m, float(defn.envelope.get("altitude_step_ft", 2500.0)),
                               float(defn.envelope.get("mach_step", 0.1)), flag="envelope.altitude_step_ft")
     return [{"mach": float(mach), "altitude_ft": float(h)} for mach, h in pts]

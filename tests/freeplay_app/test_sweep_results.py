@@ -138,3 +138,15 @@ def test_all_analyses_on_one_point():
     # the free flap flutters below 15 m/s (airfoil zero-stiffness flutter ~7 m/s): negative margin
     assert row["flutters"] is True and row["flutter_margin"] == pytest.approx(row["flutter_speed_m_s"] / 15.0 - 1)
     assert row["allowable_freeplay_deg"] == pytest.approx(row["lco_allowable_freeplay_deg"])
+
+
+def test_allowable_is_the_limits_table_at_each_point():
+    from freeplay_app.core import jobs
+    from freeplay_app.core.case import Case
+    speeds = [9.0, 14.0, 19.0]
+    table = jobs.limits(Case(model="airfoil", freeplay_deg=1.5, duration_s=1.0), speeds=speeds)
+    want = [p["allowable_freeplay_deg"] for p in table["surfaces"][0]["points"]]
+    d = SweepDefinition(model="airfoil", analyses=("allowable",), base={"duration_s": 1.0, "freeplay_deg": 1.5},
+                        grid={"speed_m_s": speeds})
+    got = [row["allowable_freeplay_deg"] for row in run_sweep(d, None, serial=True).rows]
+    assert got == want and any(w is not None for w in want)
