@@ -166,3 +166,12 @@ def test_reliability_page_lists_every_input_rule():
     from freeplay_app.core.rules import RULES
     text = (ROOT / "docs" / "reliability.md").read_text()
     assert not [k for k in RULES if f"`{k}`" not in text]
+
+
+def test_only_the_sweep_engine_imports_dask():
+    """The solver and the models run anywhere: dask.distributed is the sweep engine's (freeplay_app.core.engine)."""
+    cluster = ("dask", "distributed")
+    bad = [o for o in _offenders("solver", cluster) + _offenders("models", cluster) + _offenders("freeplay_app", cluster)
+           if not o.startswith("freeplay_app.core.engine ")]
+    assert not bad
+    assert _offenders("freeplay_app.core.engine", cluster)            # the check sees the engine's own import
