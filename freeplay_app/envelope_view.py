@@ -9,6 +9,12 @@ A click on the map (HoloViews ``SingleTap`` stream) moves the study's
 envelope point; a point outside the envelope is refused with the study's
 usual message.
 
+Sweep results (:meth:`EnvelopeView.set_sweep_rows`: rows of
+:mod:`freeplay_app.core.results`, e.g. the allowable freeplay over the
+envelope as they arrive) add a "Map colour" choice: any numeric sweep output
+as a heat map under the flutter points (:func:`freeplay_app.sweep_map.heat_layer`),
+for the study's surface when the rows have one per surface.
+
 Flutter maps take about a second per grid point, so they are computed lazily
 — when a session shows a surface whose map is not known yet — on one
 background thread per process, point by point, and cached per model and
@@ -27,16 +33,18 @@ import numpy as np
 import panel as pn
 import param
 
-from . import plots
+from . import plots, sweep_map
 from .core import work
 from .core.case import SURFACE_ALL
 from .study import Study
 
 __all__ = ["MAP_ALTITUDE_STEP_FT", "FlutterMapJob", "map_grid", "flutter_map_job", "clear_flutter_maps",
-           "EnvelopeView"]
+           "EnvelopeView", "FLUTTER_COLOUR"]
 
 log = logging.getLogger(__name__)
 
+#: the map colour choice without a sweep output (the zero-stiffness flutter points alone)
+FLUTTER_COLOUR = "zero-stiffness flutter"
 #: altitude step of the map grid [ft] (Mach 0.3-0.9 in steps of 0.1, as models.aero.envelope.envelope_points)
 MAP_ALTITUDE_STEP_FT = 2500.0
 
@@ -151,6 +159,12 @@ class EnvelopeView(pn.viewable.Viewer):
         self._poll = None
         self.map_pipe = hv.streams.Pipe(data=self._map_data(), rename={"data": "map"})
         self.point_pipe = hv.streams.Pipe(data=(study.mach, study.altitude_ft), rename={"data": "point"})
+        self._sweep_rows: list = []
+        self.sweep_pipe = hv.streams.Pipe(data=([], None), rename={"data": "sweep"})
+        heat = hv.DynamicMap(lambda sweep: sweep_map.heat_layer(*sweep), streams=[self.sweep_pipe])
+        self.colour = pn.widgets.Select(label="Map colour", options=[FLUTTER_COLOUR], value=FLUTTER_COLOUR,
+                                        visible=False, sizing_mode="stretch_width", css_classes=["fp-map-colour"])
+        self.colour.param.watch(lambda *_: self._send_sweep(), "value")
         base = hv.DynamicMap(lambda map: plots.envelope_map_plot(*map), streams=[self.map_pipe])
         current = hv.DynamicMap(lambda point: plots.current_envelope_point(*point), streams=[self.point_pipe])
         # the tap stream hangs on the star's layer: on the map's DynamicMap (which returns an Overlay,
@@ -160,14 +174,15 @@ class EnvelopeView(pn.viewable.Viewer):
         self.tap.add_subscriber(self._on_tap)
         self._doc = pn.state.curdoc          # the session's document (None outside a server)
         # (dragging the star with a PointDraw stream was dropped: its tool competes for the tap gesture)
-        self.pane = pn.pane.HoloViews((base * current).opts(hv.opts.Overlay(active_tools=["tap"], show_legend=False)),
+        self.pane = pn.pane.HoloViews((heat * base * current).opts(hv.opts.Overlay(active_tools=["tap"], show_legend=False)),
                                       sizing_mode="stretch_width", min_height=300, css_classes=["fp-envelope-map"],
                                       linked_axes=False)
         self.progress = pn.indicators.Progress(value=0, max=1, bar_color="info", sizing_mode="stretch_width",
                                                height=10, css_classes=["fp-map-progress"])
         self.text = pn.pane.HTML("", sizing_mode="stretch_width", styles={"font-size": "0.85em"},
                                  css_classes=["fp-map-text"])
-        self.layout = pn.Column(self.pane, self.progress, self.text, sizing_mode="stretch_width", margin=0)
+        self.layout = pn.Column(self.colour, self.pane, self.progress, self.text, sizing_mode="stretch_width",
+                                margin=0)
         study.param.watch(self._on_point, ["mach", "altitude_ft"])
         study.param.watch(self._on_surface, ["surface", "info"])
         self._on_surface()
@@ -191,7 +206,34 @@ class EnvelopeView(pn.viewable.Viewer):
         return (model.meta["envelope"].get("boundary") or [], pts, s.surface,
                 job.grid if job is not None else [])
 
+    # ------------------------------------------------------------ sweep outputs
+    def set_sweep_rows(self, rows: list) -> None:
+        """Sweep rows (with ``mach``, ``altitude_ft``) whose numeric outputs the map may colour; ``[]`` removes them."""
+        self._sweep_rows = list(rows or [])
+        names = sweep_map.map_outputs(self._sweep_rows)
+        value = self.colour.value if self.colour.value in names else FLUTTER_COLOUR
+        self.colour.options = [FLUTTER_COLOUR] + names
+        self.colour.value = value
+        self.colour.visible = bool(names)
+        self._send_sweep()
+
+    def _sweep_data(self):
+        out = self.colour.value
+        if out == FLUTTER_COLOUR or not self._sweep_rows:
+            return ([], None)
+        rows = self._sweep_rows
+        if any(r.get("surface") is not None for r in rows):
+            rows = [r for r in rows if r.get("surface") == self.study.surface]
+        return (rows, out)
+
+    def _send_sweep(self):
+        data = self._sweep_data()
+        if data != self.sweep_pipe.data:
+            self.sweep_pipe.send(data)
+
     def _on_surface(self, *_):
+        if self._sweep_rows:
+            self._send_sweep()
         try:
             self._show_map()
         except Exception as exc:   # the map must never stop the study

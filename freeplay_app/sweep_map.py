@@ -21,7 +21,7 @@ import numpy as np
 from .core.sweep import CASE_FIELDS, COMMON_OUTPUTS, OUTPUT_TYPES
 from .plots import ALTITUDE, MACH           # the envelope axes of the app's map (and the Bokeh backend)
 
-__all__ = ["map_outputs", "panels", "sweep_map", "sweep_map_layout", "map_html", "output_label", "flutter_for_model",
+__all__ = ["map_outputs", "panels", "sweep_map", "sweep_map_layout", "map_html", "output_label", "flutter_for_model", "heat_layer",
            "MAX_PANELS"]
 
 #: the most panels of one map file (one per combination of the other varying case fields)
@@ -70,6 +70,35 @@ def _cell(values) -> float:
     return float(d[d > 0].min()) if d.size and (d > 0).any() else 0.0
 
 
+def _cells(pts: list[dict], output: str) -> tuple[list, list]:
+    """(cells with a finite value, cells without) of rows with ``mach``/``altitude_ft``: ``(x0, y0, x1, y1, value,
+    mach, altitude_ft, note)``, each cell the grid step wide."""
+    dm = _cell([r["mach"] for r in pts]) or 0.1
+    dh = _cell([r["altitude_ft"] for r in pts]) or 2500.0
+    good, bad = [], []
+    for r in pts:
+        v = r.get(output)
+        box = (r["mach"] - dm / 2, r["altitude_ft"] - dh / 2, r["mach"] + dm / 2, r["altitude_ft"] + dh / 2)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+            good.append((*box, float(v), r["mach"], r["altitude_ft"], r.get("status") or ""))
+        else:
+            bad.append((*box, np.nan, r["mach"], r["altitude_ft"], r.get("error") or r.get("status") or "no value"))
+    return good, bad
+
+
+def heat_layer(rows: list[dict], output: str | None) -> hv.Rectangles:
+    """The heat cells of ``output`` alone (one element of a fixed structure, empty for ``output=None``): the
+    layer the app's envelope view draws under its flutter map."""
+    pts = [r for r in rows if r.get("mach") is not None and r.get("altitude_ft") is not None] if output else []
+    good, _ = _cells(pts, output) if output else ([], [])
+    label = output_label(output) if output else "sweep output"
+    vd = [hv.Dimension("value", label=label), "m", "h", "note"]
+    return hv.Rectangles(good, [MACH, ALTITUDE, "x1", "y1"], vd).opts(
+        color=hv.dim("value"), cmap="RdBu" if output == "flutter_margin" else "viridis", colorbar=bool(good),
+        line_color="white", line_width=0.5, alpha=0.85, tools=["hover"], clabel=label,
+        hover_tooltips=[("Mach", "@m"), ("altitude (ft)", "@h"), (label, "@value")])
+
+
 def sweep_map(rows: list[dict], output: str, boundary=None, flutter: list | None = None, title: str = "") -> hv.Overlay:
     """Heat map of ``output`` over Mach × altitude [ft] with the zero-stiffness flutter regions on top.
 
@@ -89,16 +118,7 @@ def sweep_map(rows: list[dict], output: str, boundary=None, flutter: list | None
     if not pts and rows:
         raise ValueError("plot: the sweep's points have no Mach and altitude (an envelope sweep maps); "
                          "give [envelope] or grid mach and altitude_ft")
-    dm = _cell([r["mach"] for r in pts]) or 0.1
-    dh = _cell([r["altitude_ft"] for r in pts]) or 2500.0
-    good, bad = [], []
-    for r in pts:
-        v = r.get(output)
-        box = (r["mach"] - dm / 2, r["altitude_ft"] - dh / 2, r["mach"] + dm / 2, r["altitude_ft"] + dh / 2)
-        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
-            good.append((*box, float(v), r["mach"], r["altitude_ft"], r.get("status") or ""))
-        else:
-            bad.append((*box, np.nan, r["mach"], r["altitude_ft"], r.get("error") or r.get("status") or "no value"))
+    good, bad = _cells(pts, output)
     vd = [hv.Dimension(output, label=output_label(output)), "m", "h", "note"]
     tips = [("Mach", "@m"), ("altitude (ft)", "@h"), (output_label(output), f"@{{{output}}}"), ("", "@note")]
     cmap = "RdBu" if output == "flutter_margin" else "viridis"
