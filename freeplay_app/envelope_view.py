@@ -165,6 +165,9 @@ class EnvelopeView(pn.viewable.Viewer):
         self.colour = pn.widgets.Select(label="Map colour", options=[FLUTTER_COLOUR], value=FLUTTER_COLOUR,
                                         visible=False, sizing_mode="stretch_width", css_classes=["fp-map-colour"])
         self.colour.param.watch(lambda *_: self._send_sweep(), "value")
+        # the colour scale as text: a colour bar added to the live plot later is not drawn by Bokeh
+        self.colour_text = pn.pane.HTML("", visible=False, sizing_mode="stretch_width",
+                                        styles={"font-size": "0.85em"}, css_classes=["fp-map-colour-text"])
         base = hv.DynamicMap(lambda map: plots.envelope_map_plot(*map), streams=[self.map_pipe])
         current = hv.DynamicMap(lambda point: plots.current_envelope_point(*point), streams=[self.point_pipe])
         # the tap stream hangs on the star's layer: on the map's DynamicMap (which returns an Overlay,
@@ -181,7 +184,7 @@ class EnvelopeView(pn.viewable.Viewer):
                                                height=10, css_classes=["fp-map-progress"])
         self.text = pn.pane.HTML("", sizing_mode="stretch_width", styles={"font-size": "0.85em"},
                                  css_classes=["fp-map-text"])
-        self.layout = pn.Column(self.colour, self.pane, self.progress, self.text, sizing_mode="stretch_width",
+        self.layout = pn.Column(self.colour, self.colour_text, self.pane, self.progress, self.text, sizing_mode="stretch_width",
                                 margin=0)
         study.param.watch(self._on_point, ["mach", "altitude_ft"])
         study.param.watch(self._on_surface, ["surface", "info"])
@@ -228,6 +231,15 @@ class EnvelopeView(pn.viewable.Viewer):
 
     def _send_sweep(self):
         data = self._sweep_data()
+        rows, out = data
+        vals = [r[out] for r in rows if isinstance(r.get(out), (int, float)) and not isinstance(r.get(out), bool)
+                and np.isfinite(r[out])] if out else []
+        self.colour_text.visible = out is not None
+        if out is not None:
+            scale = "RdBu: red → blue" if out == "flutter_margin" else "viridis: dark blue → yellow"
+            rng = f"{min(vals):.3g} … {max(vals):.3g} ({scale})" if vals else "no value at these points"
+            self.colour_text.object = html.escape(f"Colour: {sweep_map.output_label(out)}, {rng}; "
+                                                  f"{len(vals)} of {len(rows)} points with a value")
         if data != self.sweep_pipe.data:
             self.sweep_pipe.send(data)
 

@@ -35,12 +35,14 @@ def test_envelope_view_colours_a_sweep_output():
     from freeplay_app.envelope_view import FLUTTER_COLOUR, EnvelopeView
     from freeplay_app.study import APP_DEFAULT, Study
     view = EnvelopeView(Study(run_sweep=False, **APP_DEFAULT))
-    assert not view.colour.visible and view.sweep_pipe.data == ([], None)
+    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None)
     view.set_sweep_rows(ROWS)
     assert view.colour.visible and view.colour.options == [FLUTTER_COLOUR, "allowable_freeplay_deg"]
     view.colour.value = "allowable_freeplay_deg"
     rows, out = view.sweep_pipe.data
     assert out == "allowable_freeplay_deg" and {r["surface"] for r in rows} == {view.study.surface} == {"elevator"}
+    assert view.colour_text.visible and "0.2 … 0.2" in view.colour_text.object and "1 of 2 points" in \
+        view.colour_text.object
     hv.render(view.pane.object)
     view.set_sweep_rows([])
-    assert not view.colour.visible and view.sweep_pipe.data == ([], None)
+    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None)
