@@ -7,6 +7,9 @@
   and their JSON-ready summaries;
 * :mod:`~freeplay_app.core.envelope` — flight conditions: airspeed, or Mach and altitude in an envelope;
 * :mod:`~freeplay_app.core.work` — the background-work mechanism of the app (cancellation, progress);
+* :mod:`~freeplay_app.core.sweep` — sweep definitions (TOML; points of many cases, analyses, outputs);
+* :mod:`~freeplay_app.core.results` — a sweep's results folder (Parquet rows, manifest, resume);
+* :mod:`~freeplay_app.core.engine` — the sweep engine on dask.distributed (the only importer of dask);
 * :mod:`~freeplay_app.core.jsonify` — JSON-ready values.
 
 This package imports :mod:`solver` and :mod:`models`, never a UI library nor

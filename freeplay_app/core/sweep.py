@@ -56,7 +56,7 @@ from .rules import MAX_SWEEP_POINTS, RULES, check, check_count
 
 __all__ = ["SweepDefinition", "load", "points", "point_id", "ANALYSES", "OUTPUTS", "COMMON_OUTPUTS",
            "CASE_FIELDS", "OUTPUT_TYPES", "definition_hash", "analysis_outputs", "case_of",
-           "speeds_definition", "SPEEDS_OUTPUTS"]
+           "speeds_definition", "SPEEDS_OUTPUTS", "MAX_SWEEP_FILE_BYTES"]
 
 #: the case fields a point may set (every field of :class:`~freeplay_app.core.case.Case`)
 CASE_FIELDS = tuple(f.name for f in fields(Case))
@@ -322,10 +322,20 @@ class SweepDefinition:
                    batch_size=d.get("batch_size"))
 
 
+#: refuse sweep definition files larger than this [bytes] unless ``FREEPLAY_MAX_SWEEP_BYTES`` says otherwise
+MAX_SWEEP_FILE_BYTES = 1024 ** 2
+ENV_MAX_SWEEP_BYTES = "FREEPLAY_MAX_SWEEP_BYTES"
+
+
 def load(path) -> SweepDefinition:
-    """Read a sweep definition TOML file (ValueError with the file and the field on bad input)."""
+    """Read a sweep definition TOML file (ValueError with the file and the field on bad input).
+
+    Files larger than :data:`MAX_SWEEP_FILE_BYTES` (``FREEPLAY_MAX_SWEEP_BYTES``) are refused before reading.
+    """
+    from models.nastran.limits import check_file_size
     p = Path(path)
     try:
+        check_file_size(p, "sweep definition", None, ENV_MAX_SWEEP_BYTES, MAX_SWEEP_FILE_BYTES)
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ValueError(f"sweep definition {str(p)!r}: cannot read ({exc.strerror or exc})") from None
@@ -335,6 +345,8 @@ def load(path) -> SweepDefinition:
         d = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"sweep definition {str(p)!r}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"sweep definition {str(p)!r}: nested too deeply (a definition needs 3 levels)") from None
     try:
         return SweepDefinition.from_dict(d)
     except ValueError as exc:

@@ -110,3 +110,14 @@ def test_envelope_points_are_inside_the_polygon():
     assert len(pts) > 5 and all(envelope.inside_boundary(p["mach"], p["altitude_ft"], boundary) for p in pts)
     with pytest.raises(ValueError, match="the envelope sets the flight point"):
         SweepDefinition(model="vla-bush", envelope={}, grid={"mach": [0.5]})
+
+
+def test_large_or_deep_definition_files_are_refused(tmp_path, monkeypatch):
+    p = write(tmp_path, GOOD)
+    monkeypatch.setenv("FREEPLAY_MAX_SWEEP_BYTES", "100")
+    with pytest.raises(ValueError, match="larger than the limit of 100 bytes"):
+        sweep.load(p)
+    monkeypatch.delenv("FREEPLAY_MAX_SWEEP_BYTES")
+    deep = write(tmp_path, 'model = "airfoil"\nx = ' + "[" * 100000 + "]" * 100000 + "\n", "deep.toml")
+    with pytest.raises(ValueError, match="deep.toml"):
+        sweep.load(deep)
