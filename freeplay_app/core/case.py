@@ -38,7 +38,7 @@ __all__ = ["Case", "ResolvedCase", "resolve", "load", "registry_name", "is_model
            "table_surfaces", "surface_elements", "is_aircraft", "default_disturbance", "element_kinds",
            "SURFACE_ALL", "DISTURBANCES", "DEFAULT_MODAL_DISTURBANCE", "DEFAULT_HINGE_DISTURBANCE_DEG",
            "NoElementError", "disturbance_of", "check_run_settings", "check_output_path", "require_element",
-           "flight", "family_members", "family_key", "with_freeplay_law"]
+           "flight", "family_members", "family_key", "with_freeplay_law", "with_stiffness_factor"]
 
 SURFACE_ALL = "all"                      #: surface choice that gives freeplay to every element
 DISTURBANCES = ("plunge", "modal", "hinge", "pulse")
@@ -313,6 +313,9 @@ class Case:
         is given beside the 0.12 g one.
     accept_rfa : bool
         Run even if the RFA fails its check against p-k (the result carries the failed check).
+    hinge_stiffness_factor : float
+        Factor (> 0) on the nominal stiffness of the elements with freeplay (a tolerance case, e.g. 0.8 for
+        -20 % actuator stiffness); 1 is the model as built.
     """
 
     model: str = _models.DEFAULT_MODEL
@@ -335,6 +338,7 @@ class Case:
     preload_nm: float = 0.0
     hinge_moment_limit_nm: float | None = None
     accept_rfa: bool = False
+    hinge_stiffness_factor: float = 1.0
 
     def replace(self, **changes) -> "Case":
         """A copy with ``changes``."""
@@ -527,6 +531,13 @@ def resolve(case: Case, flags: Mapping | None = None, need_element: bool = True,
         fp_all = {e.name: e.freeplay_rad for e in model.elements}
     else:
         fp_all = fp
+    if case.hinge_stiffness_factor != 1.0:
+        fflag = flags.get("hinge_stiffness_factor", "hinge stiffness factor")
+        factor = check("hinge_stiffness_factor", case.hinge_stiffness_factor, fflag)
+        if not factor > 0:
+            raise ValueError(f"{fflag} must be > 0 for a time-domain run (a free surface is the flutter "
+                             f"analysis' hinge stiffness factor 0), got {factor:g}")
+        model = with_stiffness_factor(model, [n for n, v in fp_all.items() if v > 0], factor)
     return ResolvedCase(case, model, surface, element, fp_all, speed, rho, gaf_mach, point, dist)
 
 
@@ -547,6 +558,14 @@ def with_freeplay_law(model: ModalModel, freeplay_rad: Mapping, gap_offset_rad: 
             e = e.with_freeplay(d0, gap_center_rad=gap_offset_rad, preload_nm=preload_nm)
         changed.append(e)
     return replace(model, elements=changed)
+
+
+def with_stiffness_factor(model: ModalModel, elements, factor: float) -> ModalModel:
+    """``model`` whose ``elements`` (names) have ``factor`` × their stiffness and stiffness matrix (the
+    time-domain counterpart of :meth:`solver.model.ModalModel.stiffness_ratios`; back-ups unchanged)."""
+    names = set(elements)
+    return replace(model, elements=[e.with_freeplay(None, stiffness=e.stiffness * factor, gk=e.gk * factor)
+                                    if e.name in names else e for e in model.elements])
 
 
 def check_output_path(path: str | os.PathLike, flag: str) -> Path:

@@ -150,3 +150,18 @@ def test_allowable_is_the_limits_table_at_each_point():
                         grid={"speed_m_s": speeds})
     got = [row["allowable_freeplay_deg"] for row in run_sweep(d, None, serial=True).rows]
     assert got == want and any(w is not None for w in want)
+
+
+def test_hinge_stiffness_tolerance_cases():
+    from freeplay_app.core.case import Case, resolve
+    nominal = resolve(Case(model="airfoil", speed_m_s=12.0)).model.elements[0]
+    soft = resolve(Case(model="airfoil", speed_m_s=12.0, hinge_stiffness_factor=0.8)).model.elements[0]
+    assert soft.stiffness == pytest.approx(0.8 * nominal.stiffness) and (soft.gk == 0.8 * nominal.gk).all()
+    d = SweepDefinition(model="airfoil", analyses=("lco",), base={"duration_s": 1.0, "speed_m_s": 15.0},
+                        grid={"hinge_stiffness_factor": [0.0, 0.8, 1.0]})
+    rows = run_sweep(d, None, serial=True).rows
+    assert rows[0]["status"] == "failed" and "must be > 0 for a time-domain run" in rows[0]["error"]
+    plain = run_sweep(SweepDefinition(model="airfoil", analyses=("lco",),
+                                      base={"duration_s": 1.0, "speed_m_s": 15.0}), None, serial=True).rows[0]
+    assert rows[2]["hinge_amplitude_deg"] == plain["hinge_amplitude_deg"]         # factor 1: the model as built
+    assert rows[1]["hinge_amplitude_deg"] != plain["hinge_amplitude_deg"]
