@@ -71,3 +71,13 @@ def test_executor_runs_functions_on_the_cluster(client):
         futs = [ex.submit(pow, 2, k) for k in range(5)]
         assert [f.result() for f in futs] == [1, 2, 4, 8, 16]
     assert client.status == "running"                          # a passed client stays open
+
+
+def test_a_scheduler_address_runs_the_sweep(client, serial):
+    first = SweepDefinition.from_dict({**FIFTY.to_dict(), "grid": {"speed_m_s": [6.0, 6.6, 400.0],
+                                                                    "freeplay_deg": [1.0]}})
+    r = run_sweep(first, None, scheduler=client.scheduler.address)
+    assert (r.computed, r.failed, r.workers) == (3, 1, 2)
+    want = {row["point_id"]: row for row in serial.rows}
+    same_rows([{k: v for k, v in row.items() if k != "point_index"} for row in r.rows],
+              [{k: v for k, v in want[row["point_id"]].items() if k != "point_index"} for row in r.rows])
