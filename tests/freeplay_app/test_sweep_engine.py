@@ -48,17 +48,18 @@ def test_cluster_rows_equal_the_serial_run(client, serial, tmp_path):
 def test_killed_worker_loses_no_point(client, serial, tmp_path):
     pids = client.run(os.getpid)                  # {worker address: pid}
     assert len(pids) == 2
-    killed = []
+    killed, held = [], []
 
     def kill_one(rows):
         if not killed:                           # after the first results: the other tasks are running
             addr = sorted(pids)[0]
+            held.extend(client.processing(workers=[addr])[addr])     # tasks the dying worker holds
             os.kill(pids[addr], signal.SIGKILL)
             killed.append(addr)
 
     d = SweepDefinition.from_dict({**FIFTY.to_dict(), "batch_size": 2})
     r = run_sweep(d, tmp_path / "res", client=client, on_rows=kill_one)
-    assert killed and r.lost == 0 and r.computed == 50
+    assert killed and held and r.lost == 0 and r.computed == 50          # its tasks were rerun elsewhere
     ids = [row["point_id"] for row in results.read_rows(tmp_path / "res")]
     assert len(ids) == len(set(ids)) == 50                   # none missing, none twice
     same_rows(r.rows, serial.rows)
