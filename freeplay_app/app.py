@@ -31,6 +31,7 @@ from .cards import result_card
 from .core.case import SURFACE_ALL
 from .study import APP_DEFAULT, ELEMENT_KINDS, INPUT_PARAMETERS, Study
 from .compare_view import ComparisonView
+from .animation_view import MotionView
 from .envelope_view import EnvelopeView
 from .limits_view import LimitsView
 
@@ -118,6 +119,7 @@ class StudyApp(pn.viewable.Viewer):
         s.param.watch(self._on_lco, ["lco"])
         s.param.watch(self._on_flutter, ["flutter_nominal", "flutter_free"])
         self.compare_card.param.watch(self._on_section, ["collapsed"])
+        self.motion_card.param.watch(self._on_section, ["collapsed"])
         s.param.watch(self._on_df, ["df_curve"])
         s.param.watch(self._on_sweep, ["sweep", "sweep_done", "sweep_total"])
         s.param.watch(self._on_error, ["error", "note"])
@@ -215,6 +217,10 @@ class StudyApp(pn.viewable.Viewer):
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
         self.compare_card = pn.Card(self.compare_view, title="Bush vs actuator", collapsed=True,
                                     sizing_mode="stretch_width", css_classes=["fp-compare-card"])
+        # the motion on screen (freeplay_app/animation_view.py): computed only while the section is open
+        self.motion_view = MotionView(self.study)
+        self.motion_card = pn.Card(self.motion_view, title="Motion (play the run)", collapsed=True,
+                                   sizing_mode="stretch_width", css_classes=["fp-motion-card"])
 
     # ------------------------------------------------------------ plots
     def _shown_elements(self, lco):
@@ -486,14 +492,16 @@ class StudyApp(pn.viewable.Viewer):
             margin=(0, 10))
         top = pn.Row(pn.Column("### Results", self.card, width=380), pn.Column("### Time histories",
                      self.time_pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")
-        return pn.Column(intro, self.alert, self.note, top, "### Phase portraits (converged window)", self.phase_pane,
+        return pn.Column(intro, self.alert, self.note, top, self.motion_card,
+                         "### Phase portraits (converged window)", self.phase_pane,
                          self.df_header, self.progress_text, self.progress, self.df_pane,
                          self.flutter_header, self.flutter_pane, self.limits_card, self.compare_card,
                          sizing_mode="stretch_width")
 
     def _on_section(self, *_):
-        """The comparison computes only while its section is open."""
+        """The comparison and the motion compute only while their section is open."""
         self.compare_view.active = not self.compare_card.collapsed
+        self.motion_view.active = not self.motion_card.collapsed
 
     def template(self) -> pn.template.BaseTemplate:
         """The full page (sidebar + main area) as a Panel template."""

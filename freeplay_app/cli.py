@@ -262,11 +262,17 @@ def _write_csv(path, st):
 def cmd_lco(args):
     if args.csv:
         check_output_path(args.csv, "--csv")
+    if args.animation:
+        from .animation_export import check_animation_args
+        check_animation_args(args.animation, args.slow_motion, args.deflection_scale)
     run = jobs.lco(_case(args), FLAGS)
     doc = run.doc
     if args.csv:
         _write_csv(args.csv, run.study)
         doc["csv"] = args.csv
+    if args.animation:
+        from .animation_export import export_run
+        doc["animation"] = export_run(run.study, args.animation, args.slow_motion, args.deflection_scale)
 
     def human(d):
         where = (f"Mach {d['mach']:g}, {d['altitude_ft']:g} ft ({d['speed_m_s']:.2f} m/s)" if "altitude_ft" in d
@@ -290,6 +296,11 @@ def cmd_lco(args):
         for w in d.get("warnings") or []:
             print(f"  warning: {w}")
         print(f"  {d['integrator']} integrator, {d['n_switches']} switches, run time {d['run_time_s'] * 1e3:.1f} ms")
+        if d.get("animation"):
+            an = d["animation"]
+            print(f"  animation: {an['file']} ({an['frames']} frames, {an['start_s']:.3f}-{an['end_s']:.3f} s, "
+                  f"slow motion ×{an['slow_motion']:g}"
+                  + (f", deflection ×{an['deflection_scale']:g}" if "deflection_scale" in an else "") + ")")
     _print(doc, args.json, human)
 
 
@@ -525,6 +536,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--method", choices=["equivalent-stiffness", "offset-moment"], default="equivalent-stiffness")
     sp.add_argument("--integrator", choices=["auto", "exact", "rk"], default="auto")
     sp.add_argument("--csv", help="write the time histories to this CSV file")
+    sp.add_argument("--animation", help="write the motion (airfoil section / aircraft stick model) of the run's "
+                                        "converged window to this GIF file (needs Pillow)")
+    sp.add_argument("--slow-motion", type=_number("--slow-motion"), default=10.0,
+                    help="with --animation: wall-clock seconds per simulated second (default 10)")
+    sp.add_argument("--deflection-scale", type=_number("--deflection-scale"), default=None,
+                    help="with --animation, aircraft: factor on the drawn deflections (default automatic)")
     sp.set_defaults(func=cmd_lco)
 
     sp = sub.add_parser("df", help="describing-function LCO amplitude vs speed (or over matched points)",

@@ -47,6 +47,7 @@ __all__ = [
     "ModalModel",
     "rigid_body_modes",
     "omit_rigid_body_modes",
+    "mean_axis_basis",
     "save_model",
     "load_model",
     "check_finite",
@@ -432,6 +433,24 @@ def rigid_body_modes(model: ModalModel, rel_tol: float = 1e-9) -> np.ndarray:
     return np.flatnonzero(np.abs(k).max(axis=0) <= rel_tol * scale)
 
 
+def mean_axis_basis(gm: np.ndarray, rigid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The basis of :func:`omit_rigid_body_modes`: ξ = T η with the elastic modes made mass-orthogonal
+    to the rigid-body modes ``rigid`` (indices of the basis modes, :func:`rigid_body_modes`).
+
+    Returns ``(T, elastic)``: T (n_modes, n_elastic) and the indices of the elastic modes.  Front ends
+    that draw the physical motion of a model without its rigid-body modes map η back with the
+    structure's mode shapes Φ·T.
+    """
+    n = gm.shape[0]
+    rigid = np.asarray(rigid, dtype=int)
+    elastic = np.setdiff1d(np.arange(n), rigid)
+    m = 0.5 * (gm + gm.T)
+    r = np.eye(n)[:, rigid]
+    mrr = r.T @ m @ r
+    t = np.eye(n)[:, elastic] - r @ np.linalg.solve(mrr, r.T @ m[:, elastic])
+    return t, elastic
+
+
 def omit_rigid_body_modes(model: ModalModel, rel_tol: float = 1e-9) -> ModalModel:
     """The model without its rigid-body motion (free-free aircraft, mean axes).
 
@@ -462,12 +481,7 @@ def omit_rigid_body_modes(model: ModalModel, rel_tol: float = 1e-9) -> ModalMode
         return model
     if rigid.size == model.n_modes:
         raise ValueError("omit_rigid_body_modes: every mode is a rigid-body mode")
-    n = model.n_modes
-    elastic = np.setdiff1d(np.arange(n), rigid)
-    m = 0.5 * (model.gm + model.gm.T)
-    r = np.eye(n)[:, rigid]
-    mrr = r.T @ m @ r
-    t = np.eye(n)[:, elastic] - r @ np.linalg.solve(mrr, r.T @ m[:, elastic])
+    t, elastic = mean_axis_basis(model.gm, rigid)
     meta = {**model.meta, "rigid_body_modes": {
         "omitted": [model.mode_names[i] for i in rigid],
         "method": "elastic modes made mass-orthogonal to the rigid-body modes (mean axes)"}}

@@ -89,6 +89,10 @@ RULES = dict([
     _r("sweep_points", "time-domain sweep points", "", 3, 60),
     _r("n_modes", "fictitious-mass modes kept", "", 1, 200),
     _r("actuator_area_mm2", "actuator rod area", "mm^2", 0.0, 1e5, lo_open=True),
+    # the motion on screen (freeplay_app/core/motion.py): wall-clock seconds per simulated second,
+    # and the factor on the aircraft's elastic deflection in the drawing
+    _r("slow_motion", "slow-motion factor (wall-clock s per simulated s)", "", 0.1, 1000.0),
+    _r("deflection_scale", "deflection scale factor of the drawing", "", 0.0, 1e6, lo_open=True),
 ])
 
 
