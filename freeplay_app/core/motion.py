@@ -131,8 +131,8 @@ def frame_plan(t: np.ndarray, start_s: float | None = None, end_s: float | None 
     n = (last - first) // stride + 1
     if n > max_frames:
         stride = int(math.ceil((last - first) / (max_frames - 1)))
-        note = (f"{(last - first) // max(1, int(round(interval_s / (slow_motion * dt)))) + 1} frames would exceed "
-                f"the limit of {max_frames}: every {stride}th sample is shown")
+        note = (f"{n:,} frames would exceed the limit of {max_frames:,}: one sample in {stride} is shown "
+                "(the playback speed is kept)")
     idx = np.arange(first, last + 1, stride)
     return FramePlan(indices=idx, stride=stride, interval_ms=1e3 * stride * dt * slow_motion,
                      slow_motion=slow_motion, start_s=float(t[idx[0]]), end_s=float(t[idx[-1]]), note=note)
