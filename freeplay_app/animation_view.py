@@ -61,7 +61,7 @@ class MotionView(pn.viewable.Viewer):
         self.motion = None
         self._kind = None
         self._lco = None
-        self.player = pn.widgets.Player(name="Frame", start=0, end=1, value=0, interval=40, loop_policy="loop",
+        self.player = pn.widgets.Player(start=0, end=1, value=0, interval=40, loop_policy="loop",
                                         sizing_mode="stretch_width", css_classes=["fp-motion-player"])
         self.w_slow = pn.widgets.Select.from_param(self.param.slow_motion, width=190)
         self.w_window = pn.widgets.Select.from_param(self.param.window, width=160)
