@@ -22,6 +22,7 @@ import numpy as np
 import panel as pn
 import param
 from bokeh.layouts import column as bk_column
+from bokeh.layouts import row as bk_row
 from bokeh.models import ColumnDataSource, Label, Range1d, Span
 from bokeh.plotting import figure
 
@@ -36,6 +37,9 @@ log = logging.getLogger(__name__)
 
 #: the slow-motion factors offered (wall-clock seconds per simulated second)
 SLOW_MOTION_CHOICES = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+#: width of a row of views [px] (the frames; axes and toolbars come on top) and the tallest view
+FRAME_WIDTH_PX = 900
+MAX_FRAME_HEIGHT_PX = 420
 _COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"]
 
 
@@ -62,6 +66,9 @@ class MotionView(pn.viewable.Viewer):
         self._kind = None
         self._lco = None
         self.player = pn.widgets.Player(start=0, end=1, value=0, interval=40, loop_policy="loop",
+                                        # no faster/slower buttons: the speed is the slow-motion factor
+                                        visible_buttons=["first", "previous", "reverse", "pause", "play", "next",
+                                                         "last"],
                                         sizing_mode="stretch_width", css_classes=["fp-motion-player"])
         self.w_slow = pn.widgets.Select.from_param(self.param.slow_motion, width=190)
         self.w_window = pn.widgets.Select.from_param(self.param.window, width=160)
@@ -137,24 +144,24 @@ class MotionView(pn.viewable.Viewer):
         m = self.motion
         self._say(m.plan.note)
         self.w_scale.visible = m.kind == "aircraft"
-        if m.kind != self._kind:
-            self._build_figures()
-        else:
-            self._update_histories()
+        layout = self._build_figures() if m.kind != self._kind else None
+        self._update_histories()
         self._update_player()
         self._update_ranges()
         self.dl_gif.filename = f"motion_{m.model.name}_{lco.element}_{lco.speed_m_s:.1f}ms.gif".replace(" ", "_")
         self._on_frame()
+        if layout is not None:          # attached last: the browser receives the figures with their data
+            self.figures.object = layout
 
     def _update_player(self) -> None:
         m = self.motion
-        with param.parameterized.discard_events(self.player):
-            self.player.end = max(m.n_frames - 1, 1)
-            self.player.value = min(self.player.value, m.n_frames - 1)
-        self.player.interval = max(1, int(round(m.plan.interval_ms)))
+        # a plain update (not discard_events): the browser's player must get the new end too
+        self.player.param.update(end=max(m.n_frames - 1, 1), value=min(self.player.value, m.n_frames - 1),
+                                 interval=max(1, int(round(m.plan.interval_ms))))
 
     # ------------------------------------------------------------ figures
-    def _build_figures(self) -> None:
+    def _build_figures(self):
+        """The Bokeh figures of the current kind of motion (returned, not yet shown)."""
         m = self.motion
         self._kind = m.kind
         self.sources, self.ranges = {}, {}
@@ -162,9 +169,9 @@ class MotionView(pn.viewable.Viewer):
         frame = m.frame(0)
         for view, (title, xl, yl) in m.views.items():
             xr, yr = Range1d(0, 1), Range1d(0, 1)
+            # fixed axes and a frame sized to them: equal scale in x and y (_update_ranges)
             fig = figure(title=title, x_axis_label=xl, y_axis_label=yl, x_range=xr, y_range=yr,
-                         match_aspect=True, height=300 if m.kind == "aircraft" else 260,
-                         sizing_mode="stretch_width", tools="pan,wheel_zoom,box_zoom,reset,save",
+                         frame_width=400, frame_height=300, tools="pan,wheel_zoom,box_zoom,reset,save",
                          name=f"motion_{view}")
             self.ranges[view] = (xr, yr, fig)
             for role in frame[view]:
@@ -179,10 +186,11 @@ class MotionView(pn.viewable.Viewer):
             figs.append(fig)
         self.frame_label = Label(x=8, y=8, x_units="screen", y_units="screen", text="",
                                  text_font_size="11pt", background_fill_color="white", background_fill_alpha=0.7)
-        figs[0].add_layout(self.frame_label)
+        figs[-1].add_layout(self.frame_label)          # the widest view (a saved PNG carries the instant)
         self.history_figs = self._history_figures()
-        rows = figs if m.kind == "airfoil" else figs
-        self.figures.object = bk_column(*rows, *self.history_figs, sizing_mode="stretch_width")
+        by_name = dict(zip(m.views, figs))
+        rows = [bk_row(*[by_name[v] for v in row]) for row in m.layout]
+        return bk_column(*rows, *self.history_figs, sizing_mode="stretch_width")
 
     def _history_figures(self):
         m = self.motion
@@ -215,7 +223,6 @@ class MotionView(pn.viewable.Viewer):
             f.add_layout(span)
             self.cursors.append(span)
         self.history_range = x
-        self._update_histories()
         return out
 
     def _update_histories(self) -> None:
@@ -239,11 +246,18 @@ class MotionView(pn.viewable.Viewer):
         self.history_range.start, self.history_range.end = m.plan.start_s, m.plan.end_s
 
     def _update_ranges(self) -> None:
-        """Fixed axes over the whole animation (equal scale: the longer side sets the other)."""
+        """Fixed axes over the whole animation, each view's frame sized to its extent (equal scale),
+        the rows of ``motion.layout`` fitted to :data:`FRAME_WIDTH_PX`."""
         m = self.motion
-        for view, (x0, x1, y0, y1) in m.extents().items():
-            xr, yr, fig = self.ranges[view]
-            xr.start, xr.end, yr.start, yr.end = x0, x1, y0, y1
+        ext = m.extents()
+        for row in m.layout:
+            aspects = [(ext[v][1] - ext[v][0]) / max(ext[v][3] - ext[v][2], 1e-12) for v in row]
+            h = min(MAX_FRAME_HEIGHT_PX, (FRAME_WIDTH_PX - 90 * (len(row) - 1)) / sum(aspects))
+            for v, asp in zip(row, aspects):
+                x0, x1, y0, y1 = ext[v]
+                xr, yr, fig = self.ranges[v]
+                xr.start, xr.end, yr.start, yr.end = x0, x1, y0, y1
+                fig.frame_height, fig.frame_width = int(round(h)), int(round(h * asp))
         if hasattr(self, "history_range"):
             self.history_range.start, self.history_range.end = m.plan.start_s, m.plan.end_s
 
