@@ -297,6 +297,11 @@ class AirfoilMotion(_Motion):
         if missing:
             raise ValueError(f"motion: model {self.model.name!r} has no section geometry ({', '.join(missing)} "
                              "missing from its meta)")
+        names = {o.name for o in self.model.outputs}
+        lacking = [n for n in ("plunge", "pitch", "flap") if n not in names]
+        if lacking:
+            raise ValueError(f"motion: model {self.model.name!r} has no {', '.join(lacking)} output row(s) to "
+                             "draw the section from")
         self.b, self.a, self.c = (float(meta[k]) for k in ("semichord_m", "elastic_axis_a", "hinge_c"))
         self.x_ea, self.x_hinge = self.a * self.b, self.c * self.b
         self.main, self.flap = section_outline(self.b, self.c, thickness)
