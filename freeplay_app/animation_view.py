@@ -57,8 +57,8 @@ class MotionView(pn.viewable.Viewer):
     active = param.Boolean(default=False)
     slow_motion = param.Selector(objects=SLOW_MOTION_CHOICES, default=10.0, label="Slow motion (× real time)")
     window = param.Selector(objects=["converged", "whole run"], default="converged", label="Animated span")
-    scale = param.Number(default=None, allow_None=True, bounds=bounds("deflection_scale"), inclusive_bounds=(False, True),
-                         label="Deflection scale (aircraft; empty: automatic)")
+    scale = param.Number(default=None, allow_None=True, bounds=bounds("deflection_scale"),
+                         inclusive_bounds=(False, True), label="Deflection scale (aircraft; empty: automatic)")
 
     def __init__(self, study: Study, **params):
         super().__init__(study=study, **params)
