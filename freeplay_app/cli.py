@@ -1,4 +1,4 @@
-"""The ``freeplay`` command line: flutter, envelope-map, lco, df, sweep, model, limits, validate (and import).
+"""The ``freeplay`` command line: flutter, envelope-map, lco, df, sweep, model, limits, report, validate (and import).
 
 Human-readable output by default; ``--json`` prints one JSON document on
 stdout for scripts.  Inputs are in the units engineers use at the interface
@@ -389,6 +389,41 @@ def cmd_rfa_check(args):
         sys.exit(1)
 
 
+def cmd_report(args):
+    from .report import SECTIONS, build_report
+    from .report_sections import ReportSettings
+    check_output_path(args.out, "--out")
+    if args.pdf:
+        check_output_path(args.pdf, "--pdf")
+    surfaces = None if not args.surfaces else tuple(x.strip() for x in args.surfaces.split(","))
+    settings = ReportSettings(model=args.model, element_kind=args.element_kind, surfaces=surfaces, sweep=args.sweep,
+                              quick=args.quick, freeplay_deg=args.freeplay_deg, duration_s=args.duration,
+                              map_altitude_step_ft=args.map_altitude_step_ft,
+                              limits_altitude_step_ft=args.altitude_step_ft, limits_points=args.points,
+                              hinge_moment_limit_nm=args.hinge_moment_limit_nm, workers=args.workers)
+    bar = ProgressBar("work")
+    try:
+        def progress(done, total, phase):
+            bar.phase = phase
+            bar(int(done), total)
+        text, data = build_report(settings, progress, out=args.out)
+    finally:
+        bar.close()
+    with open(args.out, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    doc = {"out": args.out, "bytes": len(text.encode()), "quick": settings.quick,
+           "sections": [sid for sid, _ in SECTIONS],
+           "command": data.doc["provenance"]["command"], "timings_s": data.doc["timings_s"]}
+    if args.pdf:
+        from .report_pdf import print_pdf
+        print_pdf(args.out, args.pdf)
+        doc["pdf"] = args.pdf
+    _print(doc, args.json, lambda d: print(f"wrote {d['out']} ({d['bytes'] / 1e6:.1f} MB"
+                                           + (", quick" if d["quick"] else "") + ")"
+                                           + (f" and {d['pdf']}" if d.get("pdf") else "")
+                                           + f"; regenerate with: {d['command']}"))
+
+
 def cmd_validate(args):
     from freeplay_app.validation import markdown, run_rows
     rows = run_rows(args.only)
@@ -599,6 +634,41 @@ def build_parser() -> argparse.ArgumentParser:
                     help="roger: today's time-domain fit (4 geometric lags); auto: the gated choice")
     sp.add_argument("--strict", action="store_true", help="exit 1 if a Mach fails")
     sp.set_defaults(func=cmd_rfa_check)
+
+    sp = sub.add_parser("report", help="the clearance report: one self-contained HTML file",
+                        description="The clearance report of a model (one self-contained HTML file, opens offline): "
+                                    "the model and its RFA gate, where LCO can exist (zero-stiffness flutter maps), "
+                                    "the allowable freeplay per surface and combined, the critical points, the "
+                                    "validation rows and the command that regenerates it. --quick bounds the work "
+                                    "(coarser envelope, its corners, 2 s runs) and the report says so.")
+    sp.add_argument("--model", default=models.DEFAULT_MODEL, type=_model_arg,
+                    help=f"one of {', '.join(sorted(models.MODELS))}, or a model .npz from 'freeplay import'")
+    sp.add_argument("--element-kind", choices=["bush", "actuator"], default=None,
+                    help="element kind of the model's family (e.g. the VLA: bush or actuator rod)")
+    sp.add_argument("--surfaces", default=None, help="comma-separated surfaces of the allowable-freeplay table "
+                                                     "(default: aircraft aileron,elevator,rudder; else every element)")
+    sp.add_argument("--sweep", default=None, metavar="RESULTS",
+                    help="a sweep results folder: the allowable-freeplay section reads it instead of computing")
+    sp.add_argument("--out", default="report.html", help="the HTML file to write (default report.html)")
+    sp.add_argument("--pdf", default=None, help="also print the report to this PDF (headless Chromium)")
+    sp.add_argument("--quick", action="store_true", help="bounded work: coarser envelope, its corners, 2 s runs")
+    sp.add_argument("--freeplay-deg", type=_number("--freeplay-deg"), default=None,
+                    help="freeplay of the limit runs [deg] (the result scales with it; default aircraft 0.5, "
+                         "else the model's own)")
+    sp.add_argument("--duration", type=_number("--duration"), default=None,
+                    help="simulated time per run [s] (default 5, --quick 2)")
+    sp.add_argument("--map-altitude-step-ft", type=_number("--map-altitude-step-ft"), default=None,
+                    help="altitude step of the flutter maps [ft] (default 2500, --quick 5000)")
+    sp.add_argument("--altitude-step-ft", type=_number("--altitude-step-ft"), default=None,
+                    help="altitude step of the allowable-freeplay grid [ft] (default 2500)")
+    sp.add_argument("--points", choices=["grid", "corners"], default=None,
+                    help="envelope points of the allowable-freeplay table (default grid, --quick corners)")
+    sp.add_argument("--hinge-moment-limit-nm", type=_number("--hinge-moment-limit-nm"), default=None,
+                    help="limit hinge moment [N m]: also the allowable freeplay by the 10 %% criterion")
+    sp.add_argument("--workers", type=_integer("--workers"), default=os.cpu_count() or 1,
+                    help="local processes for the allowable-freeplay runs")
+    sp.add_argument("--json", action="store_true", help="print a JSON summary (file, sections, command)")
+    sp.set_defaults(func=cmd_report)
 
     sp = sub.add_parser("validate", help="validation rows against published references")
     sp.add_argument("--only", help="one row name")
