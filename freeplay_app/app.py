@@ -33,6 +33,7 @@ from .study import APP_DEFAULT, ELEMENT_KINDS, INPUT_PARAMETERS, Study
 from .compare_view import ComparisonView
 from .envelope_view import EnvelopeView
 from .limits_view import LimitsView
+from .report_view import ReportView
 
 __all__ = ["StudyApp", "create_app", "URL_PARAMETERS", "exception_handler"]
 
@@ -178,6 +179,8 @@ class StudyApp(pn.viewable.Viewer):
         self.dl_html = W.FileDownload(callback=self._html_plots, filename="plots.html",
                                       label="Plots (standalone HTML)", color="primary",
                                       variant="outline", sizing_mode="stretch_width")
+        # the clearance report of the model (freeplay_app/report_view.py: built in the background, then downloaded)
+        self.report_view = ReportView(s)
         md = dict(styles={"font-size": "0.85em", "color": "#666"}, margin=(0, 10))
         self.sidebar = pn.Column(
             "### Case", self.w_model, self.w_surface, self.w_freeplay, self.surface_freeplays,
@@ -188,6 +191,8 @@ class StudyApp(pn.viewable.Viewer):
             "### Simulation", self.w_formulation, self.w_dist, self.w_mode, self.w_modal, self.w_dist_deg,
             self.w_pulse, self.w_duration, self.w_sweep_n,
             "### Export", self.dl_time, self.dl_summary, self.dl_html,
+            pn.Card(self.report_view, title="Clearance report (one HTML file)", collapsed=True,
+                    sizing_mode="stretch_width", css_classes=["fp-report-card"]),
             pn.pane.Markdown("PNG: the save tool in each plot's toolbar. The page URL encodes every setting: "
                              "copy it to share this study.", **md),
             sizing_mode="stretch_width",

@@ -342,6 +342,8 @@ def _section_limits(d: ReportData) -> str:
     if any("critical_above_cutoff" in r for r in rows):
         cols += [("critical_above_cutoff", "LCO above the modal cut-off"),
                  ("allowable_within_cutoff_deg", "allowable within the cut-off (deg)", "deg")]
+    if lim.get("source") == "sweep results folder":
+        cols += [("n_failed", "failed points", "int"), ("note", "note", "text")]
     if any("hinge_moment_ratio" in r for r in rows):
         cols += [("hinge_moment_ratio", "hinge moment / 10 % of limit"),
                  ("allowable_freeplay_hinge_moment_deg", "allowable by hinge moment (deg)", "deg")]

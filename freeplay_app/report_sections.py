@@ -207,36 +207,67 @@ def _rfa_section(data: ReportData, model, critical_machs) -> None:
 
 
 def _limits_from_sweep(data: ReportData, model) -> dict:
-    """The allowable-freeplay rows of a sweep results folder (:mod:`freeplay_app.core.results`)."""
+    """The allowable-freeplay rows of a sweep results folder (:mod:`freeplay_app.core.results`), refused
+    unless the folder is of this very model (its fingerprint) and kept the ``allowable`` analysis."""
+    from solver.rfa_gate import model_fingerprint
+
     from .core import results
     folder = data.settings.sweep
-    manifest = results.read_manifest(folder)
-    rows = results.read_rows(folder)
+    try:
+        manifest = results.read_manifest(folder)
+        rows = results.read_rows(folder)
+    except ValueError as exc:
+        raise ValueError(f"--sweep: {exc}") from None
+    fps = set((manifest.get("model_fingerprints") or {}).values())
+    if model_fingerprint(model) not in fps:
+        raise ValueError(f"--sweep: the results folder {str(folder)!r} is of model {manifest.get('model')!r} "
+                         f"(fingerprints {sorted(fps)}), not of this report's {model.name} "
+                         f"({model_fingerprint(model)})")
+    if not any("allowable_freeplay_deg" in r for r in rows):
+        raise ValueError(f"--sweep: the results folder {str(folder)!r} has no allowable_freeplay_deg output: run the "
+                         f"sweep with analyses = [\"allowable\", ...]")
     data.doc["sweep_manifest"] = manifest
-    return results_limits(manifest, rows, model)
+    return results_limits(manifest, rows, model, data.settings.surfaces)
 
 
-def results_limits(manifest: dict, rows: list[dict], model) -> dict:
-    """The per-surface allowable freeplay of a sweep's rows: for each surface, the row with the smallest
-    ``allowable_freeplay_deg`` (the critical point), as :func:`jobs.limits` reports it."""
-    by = {}
-    for r in rows:
-        name = r.get("surface")
-        a = r.get("allowable_freeplay_deg")
-        if name is None or a is None or (isinstance(a, float) and not math.isfinite(a)):
-            continue
-        if name not in by or a < by[name]["allowable_freeplay_deg"]:
-            by[name] = r
-    surfaces = []
-    for name in sorted({r.get("surface") for r in rows if r.get("surface") is not None}):
-        c = by.get(name)
-        surfaces.append({"surface": name, "allowable_freeplay_deg": None if c is None else c["allowable_freeplay_deg"],
-                         **{k: (None if c is None else c.get(k)) for k in
-                            ("mach", "altitude_ft", "speed_m_s", "density_kg_m3", "gaf_mach", "label",
-                             "seat_accel_rms_g", "frequency_hz", "hinge_amplitude_deg")},
-                         "points": [r for r in rows if r.get("surface") == name]})
-    return {"model": model.name, "criterion_g": 0.12, "n_points": len(rows), "surfaces": surfaces,
-            "source": "sweep results folder", "manifest": manifest}
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def results_limits(manifest: dict, rows: list[dict], model, surfaces) -> dict:
+    """The per-surface allowable freeplay of a sweep's rows (the ``allowable`` analysis of
+    :mod:`freeplay_app.core.sweep`): for each surface the point with the smallest allowable freeplay (its
+    critical point), in the keys of :func:`jobs.limits`'s rows."""
+    out = []
+    for name in surfaces:
+        mine = [r for r in rows if r.get("surface") == name]
+        ok = [r for r in mine if r.get("status") == "ok" and _finite(r.get("allowable_freeplay_deg"))]
+        c = min(ok, key=lambda r: r["allowable_freeplay_deg"]) if ok else None
+
+        def fields(r):
+            mach, alt = r.get("mach"), r.get("altitude_ft")
+            v = r.get("point_speed_m_s", r.get("speed_m_s"))
+            label = (f"M {mach:g}, {alt:g} ft" if _finite(mach) and _finite(alt)
+                     else (f"{v:g} m/s" if _finite(v) else None))
+            return {"mach": mach, "altitude_ft": alt, "speed_m_s": v, "density_kg_m3": r.get("point_density_kg_m3"),
+                    "gaf_mach": r.get("gaf_mach"), "label": label}
+        row = {"surface": name, "elements": list(surface_elements(model, name, "--surfaces", allow_all=False)),
+               "allowable_freeplay_deg": None if c is None else c["allowable_freeplay_deg"],
+               **(fields(c) if c is not None else {k: None for k in ("mach", "altitude_ft", "speed_m_s",
+                                                                     "density_kg_m3", "gaf_mach", "label")}),
+               "seat_accel_rms_g": None if c is None else c.get("allowable_seat_accel_rms_g"),
+               "frequency_hz": None if c is None else c.get("allowable_frequency_hz"),
+               "hinge_amplitude_deg": None if c is None else c.get("allowable_hinge_amplitude_deg"),
+               "points": [{**fields(r), "status": r.get("allowable_status") if r.get("status") == "ok"
+                           else f"failed: {r.get('error')}", "seat_accel_rms_g": r.get("allowable_seat_accel_rms_g"),
+                           "frequency_hz": r.get("allowable_frequency_hz"),
+                           "allowable_freeplay_deg": r.get("allowable_freeplay_deg")} for r in mine],
+               "n_failed": sum(1 for r in mine if r.get("status") != "ok")}
+        if not mine:
+            row["note"] = "no row of this surface in the sweep"
+        out.append(row)
+    return {"model": model.name, "criterion_g": 0.12, "n_points": len(rows), "surfaces": out,
+            "source": "sweep results folder", "runs": len(rows)}
 
 
 def _limits_section(data: ReportData, model, progress) -> None:

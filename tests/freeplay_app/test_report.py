@@ -203,6 +203,45 @@ def test_vla_report_numbers_are_the_cli_json(vla_report):
     assert (rfa_row["max_error"], rfa_row["passed"]) == (rfa["machs"][0]["max_error"], rfa["machs"][0]["passed"])
 
 
+#: the small sweep of the --sweep report: the elevator's allowable freeplay at three envelope corners
+SWEEP = {"model": "vla-bush", "analyses": ["allowable"], "base": {"freeplay_deg": 0.5, "duration_s": 2.0},
+         "grid": {"surface": ["elevator"]},
+         "cases": [{"mach": 0.5, "altitude_ft": 0.0}, {"mach": 0.9, "altitude_ft": 5000.0},
+                   {"mach": 0.5, "altitude_ft": 13075.0}]}
+
+
+@pytest.mark.slow
+def test_vla_report_from_a_sweep_results_folder(tmp_path, capsys):
+    from freeplay_app.core.engine import run_sweep
+    from freeplay_app.core.sweep import SweepDefinition
+    folder = tmp_path / "results"
+    run = run_sweep(SweepDefinition.from_dict(SWEEP), folder, serial=True)
+    assert run.failed == 0
+    out = tmp_path / "r.html"
+    doc = cli_json("report", "--model", "vla-bush", "--surfaces", "elevator", "--quick", "--sweep", str(folder),
+                   "--out", str(out))
+    text = out.read_text(encoding="utf-8")
+    t = parse_tables(text)
+    check_sections(text, doc)
+    assert "--sweep " + str(folder) in doc["command"] and "From the sweep results folder" in text
+    # the sweep's critical point is the one `freeplay limits` finds at the same points
+    at = [x for c in SWEEP["cases"] for x in ("--at", f"{c['mach']!r},{c['altitude_ft']!r}")]
+    lim = cli_json("limits", "--model", "vla-bush", "--surfaces", "elevator", *at, "--freeplay-deg", "0.5",
+                   "--duration", "2", "--workers", "1")
+    (row,) = t["limits"]
+    (ref,) = lim["surfaces"]
+    for k in ("allowable_freeplay_deg", "mach", "altitude_ft", "seat_accel_rms_g", "frequency_hz"):
+        assert row[k] == ref[k], k
+    assert row["n_failed"] == 0 and len(t["limits-points"]) == 3
+    # a folder of another model is refused, naming the flag
+    capsys.readouterr()
+    assert main(["report", "--model", "vla-actuator", "--surfaces", "elevator", "--quick", "--sweep", str(folder),
+                 "--out", str(tmp_path / "other.html")]) == 2
+    err = capsys.readouterr().err
+    assert "--sweep" in err and "not of this report's vla-actuator" in err, err
+    assert not (tmp_path / "other.html").exists()
+
+
 # ------------------------------------------------------------------ offline in the browser
 @pytest.mark.browser
 def test_report_opens_offline_without_requests_to_other_hosts(airfoil_report, browser):
