@@ -390,14 +390,18 @@ def _section_critical(d: ReportData, plots: _Plots) -> str:
                         "altitude_ft": r.get("altitude_ft"), "speed_m_s": r.get("speed_m_s"), "status": r["status"],
                         "hinge_amplitude_deg": r.get("hinge_amplitude_deg"), "hinge_rms_deg": r.get("hinge_rms_deg"),
                         "frequency_hz": r.get("frequency_hz"), "acceleration_rms_g": r.get("acceleration_rms_g"),
-                        "df_stable_amplitude_deg": c["df_stable_amplitude_deg"], "note": None})
-    out.append(table("critical", [("surface", "surface", "text"), ("freeplay_deg", "freeplay ±δ0 (deg)", "deg"),
-                                  ("mach", "Mach"), ("altitude_ft", "altitude (ft)"), ("speed_m_s", "speed (m/s)"),
-                                  ("status", "time domain", "text"),
-                                  ("hinge_amplitude_deg", "hinge amplitude (deg)"), ("hinge_rms_deg", "hinge RMS (deg)"),
-                                  ("frequency_hz", "frequency (Hz)"), ("acceleration_rms_g", "RMS acceleration (g)"),
-                                  ("df_stable_amplitude_deg", "describing function, stable (deg)"),
-                                  ("note", "note", "text")], summary, "The critical points"))
+                        "df_stable_amplitude_deg": c["df_stable_amplitude_deg"],
+                        "hinge_moment_ratio": r.get("hinge_moment_ratio"), "note": c["df"].get("note")})
+    cols = [("surface", "surface", "text"), ("freeplay_deg", "freeplay ±δ0 (deg)", "deg"),
+            ("mach", "Mach"), ("altitude_ft", "altitude (ft)"), ("speed_m_s", "speed (m/s)"),
+            ("status", "time domain", "text"),
+            ("hinge_amplitude_deg", "hinge amplitude (deg)"), ("hinge_rms_deg", "hinge RMS (deg)"),
+            ("frequency_hz", "frequency (Hz)"), ("acceleration_rms_g", "RMS acceleration (g)"),
+            ("df_stable_amplitude_deg", "describing function, stable (deg)")]
+    if d.settings.hinge_moment_limit_nm is not None:
+        cols.append(("hinge_moment_ratio", "hinge moment / 10 % of limit"))
+    cols.append(("note", "note", "text"))
+    out.append(table("critical", cols, summary, "The critical points"))
     for surf, c in d.doc["critical"].items():
         obj = d.objects.get("critical", {}).get(surf)
         if obj is None:

@@ -34,7 +34,7 @@ import numpy as np
 from .core import jobs
 from .core import envelope as env
 from .core.case import Case, load, surface_elements, table_surfaces
-from .core.rules import check
+from .core.rules import MAX_MAP_POINTS, check, check_count
 
 __all__ = ["ReportSettings", "ReportData", "compute", "plan", "settings_for", "relevant_validation_rows",
            "QUICK", "FULL", "command_line"]
@@ -165,10 +165,13 @@ def plan(settings: ReportSettings, model) -> list[tuple[str, int]]:
     n_surf = len(settings.surfaces or table_surfaces(model))
     steps = [("model summary", 1)]
     if env.has_envelope(model) and model.meta.get("kind") == "aircraft":
-        n_map = len(jobs.envelope_map_points(model, settings.map_altitude_step_ft or lv["map_altitude_step_ft"]))
+        n_map = len(jobs.envelope_map_points(model, settings.map_altitude_step_ft or lv["map_altitude_step_ft"],
+                                             flag="--map-altitude-step-ft"))
+        check_count(n_map, MAX_MAP_POINTS, "matched points of a flutter map", "--map-altitude-step-ft")
         if settings.sweep is None:
             pts = jobs.flight_points(model, points=lv["limits_points"],
-                                     altitude_step_ft=settings.limits_altitude_step_ft or lv["limits_altitude_step_ft"])
+                                     altitude_step_ft=settings.limits_altitude_step_ft or lv["limits_altitude_step_ft"],
+                                     flags={"altitude_step_ft": "--altitude-step-ft"})
             steps.append(("allowable freeplay", n_surf * len(pts)))
         steps += [(f"flutter map, {n_surf} surfaces", n_surf * n_map), ("critical points", n_surf * (2 + lv["td_points"])),
                   ("RFA gate", 1), ("validation", 1)]
@@ -337,7 +340,7 @@ def _critical_section(data: ReportData, model, progress) -> None:
         if data.aircraft:
             mach, alt = float(r["mach"]), float(r["altitude_ft"])
             run = jobs.lco(Case(model=s.model, element_kind=s.element_kind, surface=surf, freeplay_deg=fp, mach=mach,
-                                altitude_ft=alt, duration_s=s.duration_s))
+                                altitude_ft=alt, duration_s=s.duration_s, hinge_moment_limit_nm=s.hinge_moment_limit_nm))
             machs = sorted(set(jobs.aircraft_sweep_machs(model, alt, lv["df_points"])) | {mach})
             curve, ddoc = jobs.df(s.model, fp, mach=machs, altitude_ft=alt, surface=surf, element_kind=s.element_kind)
             td_machs = [float(x) for x in np.round(np.linspace(machs[0], machs[-1], lv["td_points"]), 6)]
@@ -362,7 +365,7 @@ def _critical_section(data: ReportData, model, progress) -> None:
         else:
             v = float(r["speed_m_s"])
             run = jobs.lco(Case(model=s.model, element_kind=s.element_kind, surface=surf, freeplay_deg=fp, speed_m_s=v,
-                                duration_s=s.duration_s))
+                                duration_s=s.duration_s, hinge_moment_limit_nm=s.hinge_moment_limit_nm))
             lim_speeds = data.doc["flutter"]["limits_speeds_m_s"]
             dspeeds = sorted(set(np.round(np.linspace(lim_speeds[0], data.doc["flutter"]["speeds_m_s"][-1],
                                                       4 * lv["df_points"]), 4).tolist()) | {v})
