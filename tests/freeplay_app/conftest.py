@@ -40,8 +40,8 @@ def _need(condition: bool, why: str) -> None:
 
 @pytest.fixture(scope="session")
 def served_app():
-    """``panel serve freeplay_app`` on a free port from the repo root; yields the page URL."""
-    port = _free_port()
+    """``panel serve freeplay_app`` on a free port (or ``FREEPLAY_TEST_PORT``) from the repo root; yields the page URL."""
+    port = int(os.environ.get("FREEPLAY_TEST_PORT") or 0) or _free_port()
     cmd = [sys.executable, "-m", "panel", "serve", "freeplay_app", "--port", str(port), "--address", "127.0.0.1",
            "--allow-websocket-origin", f"127.0.0.1:{port}"]
     log = open(BUILD / "panel_serve_test.log", "w") if BUILD.is_dir() else subprocess.DEVNULL

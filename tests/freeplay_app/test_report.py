@@ -269,6 +269,37 @@ def test_report_opens_offline_without_requests_to_other_hosts(airfoil_report, br
         page.close()
 
 
+@pytest.mark.browser
+@pytest.mark.slow
+def test_served_app_builds_and_downloads_the_report(served_app, browser, tmp_path):
+    from tests.freeplay_app.test_app_served import AIRFOIL, open_page
+    page, errors = open_page(browser, served_app.url + AIRFOIL)
+    ready = """(v) => { const f = (r) => { const el = r.querySelector('.fp-report'); if (el) return el;
+        for (const e of r.querySelectorAll('*')) if (e.shadowRoot) { const x = f(e.shadowRoot); if (x) return x; }
+        return null; }; const el = f(document); return el !== null && el.dataset.ready === v; }"""
+    try:
+        page.locator(".fp-report-card").first.scroll_into_view_if_needed()
+        page.locator(".fp-report-card .card-header").first.click()
+        page.wait_for_function(ready, arg="0", timeout=30_000, polling=200)
+        assert page.locator(".fp-report-download button").first.is_disabled()
+        page.locator(".fp-report-build button").first.click()
+        # the page stays live while the report builds: a change of the airspeed is answered
+        from tests.freeplay_app.test_app_served import type_into, wait_card
+        type_into(page, ".fp-speed", "12")
+        wait_card(page, "12.000 m/s", timeout_s=120)
+        assert page.evaluate(ready, "0"), "the new run was answered only after the report was built"
+        page.wait_for_function(ready, arg="1", timeout=600_000, polling=500)
+        with page.expect_download(timeout=120_000) as dl:
+            page.locator(".fp-report-download button").first.click()
+        path = tmp_path / "downloaded.html"
+        dl.value.save_as(path)
+        text = path.read_text(encoding="utf-8")
+        assert all(f'<section id="{sid}"' in text for sid, _ in SECTIONS) and "airfoil" in text
+        assert not errors, errors
+    finally:
+        page.close()
+
+
 # ------------------------------------------------------------------ the app's button
 def test_app_builds_the_report_in_the_background_then_offers_it():
     from freeplay_app.report_view import ReportView
