@@ -65,8 +65,8 @@ class ReportBuilder(param.Parameterized):
             self._progress = (1.0, f"ready ({time.perf_counter() - t0:.0f} s, {len(text) / 1e6:.1f} MB)")
             return text
 
-        self._task = work.worker("background").submit(run, name="clearance report", group=("report", id(self)))
         self._model = model
+        self._task = work.worker("background").submit(run, name="clearance report", group=("report", id(self)))
         return True
 
     def cancel(self) -> None:

@@ -300,6 +300,23 @@ def test_served_app_builds_and_downloads_the_report(served_app, browser, tmp_pat
         page.close()
 
 
+@pytest.mark.browser
+def test_report_prints_to_pdf(airfoil_report, browser, tmp_path):
+    from freeplay_app.report_pdf import chromium_path
+    assert chromium_path() is not None          # the browser fixture found it
+    import subprocess
+    import sys
+    out, _, _, _ = airfoil_report
+    pdf = tmp_path / "report.pdf"
+    # in a process of its own: the browser fixture's Playwright already runs an event loop in this one
+    p = subprocess.run([sys.executable, "-c", "import sys; from freeplay_app.report_pdf import print_pdf; "
+                        "print_pdf(sys.argv[1], sys.argv[2])", str(out), str(pdf)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    data = pdf.read_bytes()
+    assert data.startswith(b"%PDF") and len(re.findall(rb"/Type\s*/Page[^s]", data)) >= 3
+
+
 # ------------------------------------------------------------------ the app's button
 def test_app_builds_the_report_in_the_background_then_offers_it():
     from freeplay_app.report_view import ReportView
