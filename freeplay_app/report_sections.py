@@ -506,23 +506,11 @@ def _provenance(data: ReportData, model, out: str) -> None:
 
 
 def code_version() -> str:
-    """The package version and, in a git checkout, the commit (``+dirty`` if the tree has changes)."""
-    import subprocess
-    from importlib import metadata
-    from pathlib import Path
-    try:
-        ver = metadata.version("freeplay-lco")
-    except metadata.PackageNotFoundError:
-        ver = "unknown"
-    root = Path(__file__).resolve().parent.parent
-    try:
-        sha = subprocess.run(["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"], capture_output=True,
-                             text=True, timeout=5).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        sha, dirty = "", ""
-    return ver + (f" (git {sha}{'+dirty' if dirty else ''})" if sha else "")
+    """The package version and, in a git checkout, the commit (``+dirty`` with local changes), as text
+    (:func:`freeplay_app.core.results.code_version`, the one the sweep manifests record)."""
+    from .core.results import code_version as _version
+    v = _version()
+    return f"{v['package'] or 'unknown'}" + (f" (git {v['commit']})" if v.get("commit") else "")
 
 
 # ---------------------------------------------------------------- all of it
