@@ -85,7 +85,11 @@ def _card_html(card: dict) -> str:
     body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
                    for k, v in rows)
     return (f'<div class="fp-card" data-status="{html.escape(key)}">'
-            f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>'
+            f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>' + (
+                f' <span class="fp-rfa" data-rfa="{html.escape(card["rfa_key"])}" '
+                f'title="{html.escape(card["rfa_detail"])}">{html.escape(card["rfa"])}</span>'
+                f'<details class="fp-rfa-detail"><summary>RFA check</summary>{html.escape(card["rfa_detail"])}'
+                f'</details>' if card.get("rfa") else "") +
             f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
 
 

@@ -15,7 +15,7 @@ from solver.study import FlutterStudy, LcoStudy
 from .core.display import deg3, sig
 from .core.jobs import MatchedFlutterStudy
 
-__all__ = ["STATUS_LABELS", "no_lco_reason", "result_card", "df_amplitude_text"]
+__all__ = ["STATUS_LABELS", "no_lco_reason", "result_card", "df_amplitude_text", "rfa_badge"]
 
 
 STATUS_LABELS = {"lco-periodic": "LCO (periodic)", "lco-nonperiodic": "LCO (non-periodic)",
@@ -125,7 +125,28 @@ def result_card(lco: LcoStudy | None, flutter: FlutterStudy | None = None, free:
                                   if v > 0 or k == lco.element) + " deg",
         "hinge_moment": _hinge_moment_text(lco, hinge_moment_limit_nm),
         "df_amplitude_deg": df_amplitude_text(df_curve, lco.speed_m_s),
+        **rfa_badge(lco),
     }
+
+
+def rfa_badge(lco: LcoStudy) -> dict:
+    """``rfa`` (badge: the RFA the run integrated was checked against p-k, or accepted although it failed)
+    and ``rfa_detail`` (the fit and the gate's margins, shown on demand)."""
+    chk = lco.rfa_check
+    if chk is None:
+        return {"rfa": "RFA not checked", "rfa_key": "none",
+                "rfa_detail": "this run's rational approximation was not checked against p-k"}
+    cases = chk["cases"]
+    dv = max((abs(c["d_speed"]) for c in cases if c.get("d_speed") is not None), default=None)
+    df = max((abs(c["d_frequency"]) for c in cases if c.get("d_frequency") is not None), default=None)
+    margins = "" if dv is None else f"; worst |ΔV| {dv:.1%}, |Δf| {df:.1%} (limit {chk['tolerance']:.0%})"
+    detail = (f"Mach {chk['mach']:g}: {chk['method']} fit, {chk['aero_states']} aerodynamic states, fit error "
+              f"max {chk['max_error']:.1%} RMS {chk['rms_error']:.1%}; state space vs p-k over "
+              f"{len(cases)} cases{margins}")
+    if chk["passed"]:
+        return {"rfa": "RFA checked", "rfa_key": "passed", "rfa_detail": detail}
+    return {"rfa": "RFA failed its check (accepted)", "rfa_key": "accepted",
+            "rfa_detail": detail + ". " + (chk.get("failure") or "")}
 
 
 def _hinge_moment_text(lco: LcoStudy, limit_nm: float | None) -> str:

@@ -151,7 +151,7 @@ def _case(args) -> Case:
               disturbance_mode=g("mode", 0), formulation=g("method", "equivalent-stiffness"),
               integrator=g("integrator", "auto"), duration_s=g("duration", 5.0), dt_s=g("dt", 1e-3),
               gap_offset_deg=g("gap_offset_deg", 0.0), preload_nm=g("preload_nm", 0.0),
-              hinge_moment_limit_nm=g("hinge_moment_limit_nm"))
+              hinge_moment_limit_nm=g("hinge_moment_limit_nm"), accept_rfa=bool(g("accept_rfa", False)))
     return Case(**kw)
 
 
@@ -287,10 +287,21 @@ def cmd_lco(args):
                 print(f"  hinge moment {10 * d['hinge_moment_ratio']:.1f} % of the limit "
                       f"{d['hinge_moment_limit_nm']:g} N m; allowable (10 % criterion) "
                       f"±{sig(d['allowable_freeplay_hinge_moment_deg'])} deg")
+        _print_rfa(d.get("rfa_check"))
         for w in d.get("warnings") or []:
             print(f"  warning: {w}")
         print(f"  {d['integrator']} integrator, {d['n_switches']} switches, run time {d['run_time_s'] * 1e3:.1f} ms")
     _print(doc, args.json, human)
+
+
+def _print_rfa(block):
+    """One line per Mach of a command's ``rfa_check`` block (the fit the time domain integrated)."""
+    for b in (block or {}).get("machs", []):
+        dv, df = b.get("d_speed"), b.get("d_frequency")
+        worst = "" if dv is None else f", worst dV {dv:+.2%} df {df:+.2%}"
+        print(f"  RFA at Mach {b['mach']:g}: {b['method']} fit, {b['aero_states']} aerodynamic states, fit error max "
+              f"{b['max_fit_error']:.1%} -> gate " + ("passed" if b["passed"] else "FAILED (accepted: --accept-rfa)")
+              + worst)
 
 
 def cmd_df(args):
@@ -317,6 +328,7 @@ def cmd_sweep(args):
         for r in d["rows"]:
             print(f"{r['speed_m_s']:8.3f} m/s  {r['status']:16s}  RMS {r['hinge_rms_deg']:7.3f} deg  "
                   f"{r['frequency_hz']:7.3f} Hz")
+        _print_rfa(d.get("rfa_check"))
     _print(doc, args.json, human)
 
 
@@ -368,6 +380,7 @@ def cmd_limits(args):
             if c:
                 print(f"  combined ({meth}) at {c['label']}: "
                       + ", ".join(f"{k} ±{sig(v)} deg" for k, v in c["freeplay_deg"].items()))
+        _print_rfa(d.get("rfa_check"))
     _print(doc, args.json, human)
 
 
@@ -421,6 +434,11 @@ def cmd_model(args):
         for e in d.get("elements") or []:
             print(f"  element {e['name']} ({e['kind']}): {e['stiffness_nm_per_rad']:.4g} N m/rad, "
                   f"freeplay ±{sig(e['freeplay_deg'])} deg")
+        rc = d.get("rfa_check")
+        if rc:
+            print("time-domain RFA per Mach (gated against p-k):" if rc.get("machs") else
+                  f"time-domain RFA: {rc.get('note', 'not checked')}")
+            _print_rfa(rc)
     _print(doc, args.json, human)
 
 
@@ -482,6 +500,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="m (plunge) / modal unit (modal) / deg (hinge, pulse)")
         sp.add_argument("--mode", type=_integer("--mode"), default=0, help="mode index for --disturbance modal")
         law_opts(sp)
+        sp.add_argument("--accept-rfa", action="store_true",
+                        help="run even where the time-domain RFA fails its check against p-k at the Mach used "
+                             "(refused otherwise, exit 2; the result carries the failed check: rfa_check)")
 
     surface_help = "control surface (aircraft: aileron, aileron_left, aileron_right, elevator, rudder; all)"
 

@@ -60,8 +60,10 @@ def cmd_import(args):
     check_output_path(out, "--out")
     res = import_nastran(op2=args.op2, op4=args.op4, bdf=args.bdf, f06=args.f06, study=args.study,
                          name=args.name, k_list=args.k)
+    from .core.jobs import model_rfa_check
+    res.model.meta["rfa_check"] = model_rfa_check(res.model)      # the time-domain fits, gated, kept in the file
     save_model(res.model, out)
-    doc = dict(res.report, out=str(out))
+    doc = dict(res.report, out=str(out), rfa_check=res.model.meta["rfa_check"])
 
     def human(d):
         print(f"{d['name']}: {d['n_modes']} modes ({', '.join(f'{f:.3g}' for f in d['frequencies_hz'])} Hz), "
@@ -90,6 +92,14 @@ def cmd_import(args):
             print(f"  study file flight_points: {len(pts)} ("
                   + ", ".join(f"{p['label']}: {p['speed_m_s']:g} m/s, {p['density_kg_m3']:g} kg/m^3"
                               + (f", Mach {p['mach']:g}" if "mach" in p else "") for p in pts) + ")")
+        rc = d.get("rfa_check") or {}
+        if rc.get("note"):
+            print(f"  time-domain RFA: {rc['note']}")
+        for b in rc.get("machs", []):
+            print(f"  time-domain RFA at Mach {b['mach']:g}: {b['method']} fit, {b['aero_states']} aerodynamic "
+                  f"states, fit error max {b['max_fit_error']:.1%}, gate vs p-k "
+                  + ("passed" if b["passed"] else f"FAILED ({b['failed_check']}): time-domain runs refused "
+                                                  f"there unless --accept-rfa"))
         for w in d["warnings"]:
             print(f"  warning: {w}")
         print(f"  written to {d['out']}")

@@ -43,6 +43,7 @@ import param
 import models as _models
 from solver.study import (DfCurve, FlutterStudy, LcoStudy, describing_function_curve,
                           flutter_analysis, run_lco)
+from solver.rfa_gate import RfaGateError
 from solver.timedomain import DISTURBANCE_KINDS, FORMULATIONS, Disturbance
 
 from .core import case as core_case
@@ -279,7 +280,7 @@ def _lco_job(model, inp: StudyInputs) -> LcoStudy:
     model = core_case.with_freeplay_law(model, dict(inp.freeplay_rad), inp.gap_offset_rad, inp.preload_nm)
     return run_lco(model, inp.speed_m_s, density_kg_m3=inp.density_kg_m3, mach=inp.mach,
                    freeplay_rad=dict(inp.freeplay_rad), disturbance=inp.disturbance, duration_s=inp.duration_s,
-                   formulation=inp.formulation, element=inp.element)
+                   formulation=inp.formulation, element=inp.element, **core_case.rfa_kwargs())
 
 
 _FLUTTER_CACHE: dict = {}
@@ -949,6 +950,12 @@ class Study(param.Parameterized):
         self._done[job] = key
         self.recomputations[job] += 1
         if not ok:
+            if job == "lco" and isinstance(value, RfaGateError):
+                # the time domain would integrate an RFA that fails its check against p-k here: no result is
+                # shown as sound (not even the last one, at other inputs); the message says why
+                self.lco = None
+                self.error = _message(job, value)
+                return
             self.error = _message(job, value) + " — showing the last good result"
             return
         if job == "lco":

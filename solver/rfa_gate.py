@@ -186,6 +186,21 @@ class MachCheck:
                 f"{tried} Try fit='auto' (more lag roots or a minimum-state fit), a GAF table with more reduced "
                 f"frequencies near the flutter frequency, or accept the fit explicitly (accept=True, --accept-rfa).")
 
+    @property
+    def brief_message(self) -> str | None:
+        """One line for a refused run: the Mach, the first failed check, what to try; None when passed."""
+        bad = [c for c in self.cases if not c.passed]
+        if not bad:
+            return None
+        more = f" (and {len(bad) - 1} more failed case{'s' if len(bad) > 2 else ''})" if len(bad) > 1 else ""
+        tried = f"; {len(self.tried) + 1} fits tried, none passes" if self.tried else ""
+        return (f"RFA gate failed at Mach {self.mach:g}: {bad[0].name}: {bad[0].failure}{more} "
+                f"[{self.method} fit, {self.aero_states} aerodynamic states, max fit error {self.max_error:.1%}"
+                f"{tried}]. The time domain would not reproduce p-k here: try a GAF table with more reduced "
+                f"frequencies near the flutter frequency, or run anyway with --accept-rfa (Python: "
+                f"accept_rfa=True), the result then carries the failed check; details: freeplay rfa-check "
+                f"--mach {self.mach:g} --fit auto")
+
     def summary(self) -> dict:
         return {"mach": self.mach, "method": self.method, "n_lags": self.n_lags, "aero_states": self.aero_states,
                 "max_error": self.max_error, "rms_error": self.rms_error, "passed": self.passed,
@@ -212,17 +227,25 @@ class RfaCheck:
         msgs = [m.failure_message for m in self.machs if not m.passed]
         return " ".join(msgs) if msgs else None
 
+    @property
+    def brief_message(self) -> str | None:
+        """:attr:`MachCheck.brief_message` of the first failed Mach (None when passed)."""
+        msgs = [m.brief_message for m in self.machs if not m.passed]
+        return msgs[0] if msgs else None
+
     def summary(self) -> dict:
         return {"model": self.model, "passed": self.passed, "failure": self.failure_message,
                 "machs": [m.summary() for m in self.machs]}
 
 
 class RfaGateError(ValueError):
-    """Raised when an RFA fails the gate and was not accepted; ``check`` is the :class:`RfaCheck`."""
+    """Raised when an RFA fails the gate and was not accepted; ``check`` is the :class:`RfaCheck`.
+
+    The message is one line (:attr:`RfaCheck.brief_message`); ``check.failure_message`` has every case."""
 
     def __init__(self, check: RfaCheck):
         self.check = check
-        super().__init__(check.failure_message)
+        super().__init__(check.brief_message)
 
 
 def _band(model: ModalModel, max_frequency_hz) -> float:

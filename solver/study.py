@@ -31,12 +31,14 @@ from .pk_path import PkPathResult, pk_flutter_path
 from .rfa import RFA_ERROR_LIMIT, RationalAero, RogerRFA, default_lag_roots, fit_roger, optimise_lag_roots
 from .rfa_gate import (GATE_ELEMENT_RATIOS, GATE_TOLERANCE, MachCheck, RfaCheck, RfaGateError, gate_fit,
                        model_fingerprint)
+from . import rfa_cache
 from .rfa_select import select_fit
 from .statespace import assemble_state_space, check_flight_condition
 from .timedomain import Disturbance, TimeResult, check_time_grid, simulate
 
 __all__ = [
-    "ACCELERATION_LIMIT_G", "DEFAULT_N_LAGS", "RFA_FITS", "prepare_rfa", "checked_rfa", "rfa_check",
+    "ACCELERATION_LIMIT_G", "DEFAULT_N_LAGS", "RFA_FITS", "prepare_rfa", "checked_rfa", "gated_rfa", "rfa_check",
+    "rfa_cache_parts",
     "LcoStudy", "run_lco", "allowable_freeplay",
     "FlutterStudy", "flutter_analysis", "DfCurve", "describing_function_curve", "default_density",
     "flutter_path_analysis", "reduced_frequency_warning",
@@ -134,29 +136,66 @@ def checked_rfa(model: ModalModel, mach: float | None = None, density_kg_m3: flo
     mach = float(model.gaf.mach[0]) if mach is None else float(mach)
     rho = default_density(model, density_kg_m3)
     speeds = None if speeds_m_s is None else np.asarray(speeds_m_s, float)
-    roots_key = lag_roots if lag_roots is None or isinstance(lag_roots, str) else tuple(np.round(lag_roots, 14))
-    key = (model_fingerprint(model), mach, rho, None if speeds is None else speeds.tobytes(), float(tolerance),
-           max_frequency_hz, fit, int(n_lags) if fit == "roger" else None, roots_key if fit == "roger" else None,
-           None if pk_solver is None else f"{pk_solver.__module__}.{pk_solver.__qualname__}",
-           tuple(float(x) for x in element_ratios), max_fit_error if fit == "auto" else None)
+    key = _check_key(model, mach, rho, speeds, fit, n_lags, lag_roots, tolerance, max_frequency_hz, pk_solver,
+                     element_ratios, max_fit_error)
     if key not in _CHECK_CACHE:
         if len(_CHECK_CACHE) > 64:
             _CHECK_CACHE.clear()
-        extra = prepare_rfa(model, mach)          # Q above the table for the gate's p-k: the default fit
-        kw = dict(density=rho, speeds=speeds, tolerance=tolerance, max_frequency_hz=max_frequency_hz,
-                  extrapolation=extra, pk_solver=pk_solver, element_ratios=element_ratios)
-        if fit == "auto":
-            limit = extra.max_error * (1 + 1e-9) if max_fit_error == "default" else max_fit_error
-            _CHECK_CACHE[key] = select_fit(model, mach, max_fit_error=limit, **kw)
+        # the persistent cache (solver.rfa_cache: user cache dir, then the shipped tables); not for an injected p-k
+        parts = None if pk_solver is not None else _persistent_parts(key, speeds)
+        hit = None if parts is None else rfa_cache.load(rfa_cache.entry_key(parts), model, mach)
+        if hit is not None:
+            _CHECK_CACHE[key] = (hit[0], hit[1])
         else:
-            r = prepare_rfa(model, mach, n_lags, lag_roots)
-            _CHECK_CACHE[key] = (r, gate_fit(model, r, mach, **kw))
+            extra = prepare_rfa(model, mach)          # Q above the table for the gate's p-k: the default fit
+            kw = dict(density=rho, speeds=speeds, tolerance=tolerance, max_frequency_hz=max_frequency_hz,
+                      extrapolation=extra, pk_solver=pk_solver, element_ratios=element_ratios)
+            if fit == "auto":
+                limit = extra.max_error * (1 + 1e-9) if max_fit_error == "default" else max_fit_error
+                _CHECK_CACHE[key] = select_fit(model, mach, max_fit_error=limit, **kw)
+            else:
+                r = prepare_rfa(model, mach, n_lags, lag_roots)
+                _CHECK_CACHE[key] = (r, gate_fit(model, r, mach, **kw))
+            where = rfa_cache.cache_dir()
+            if parts is not None and where is not None:
+                try:
+                    rfa_cache.store(where, rfa_cache.entry_key(parts), parts, model.name, *_CHECK_CACHE[key])
+                except OSError:         # a read-only or full cache directory: the result is still returned
+                    pass
     r, chk = _CHECK_CACHE[key]
     if not chk.passed:
         if not accept:
             raise RfaGateError(RfaCheck(model=model.name, machs=[chk]))
         chk = MachCheck(**{**chk.__dict__, "accepted": True})
     return r, chk
+
+
+def _check_key(model, mach, rho, speeds, fit, n_lags, lag_roots, tolerance, max_frequency_hz, pk_solver,
+               element_ratios, max_fit_error) -> tuple:
+    roots_key = lag_roots if lag_roots is None or isinstance(lag_roots, str) else tuple(np.round(lag_roots, 14))
+    return (model_fingerprint(model), float(mach), float(rho), None if speeds is None else speeds.tobytes(),
+            float(tolerance), max_frequency_hz, fit, int(n_lags) if fit == "roger" else None,
+            roots_key if fit == "roger" else None,
+            None if pk_solver is None else f"{pk_solver.__module__}.{pk_solver.__qualname__}",
+            tuple(float(x) for x in element_ratios), max_fit_error if fit == "auto" else None)
+
+
+def rfa_cache_parts(model: ModalModel, mach: float, density_kg_m3: float | None = None) -> dict:
+    """The :mod:`solver.rfa_cache` key parts of :func:`gated_rfa` at ``mach`` (the shipped table's entries)."""
+    rho = default_density(model, None if "density_kg_m3" in model.meta else density_kg_m3)
+    key = _check_key(model, mach, rho, None, "auto", DEFAULT_N_LAGS, None, GATE_TOLERANCE, None, None,
+                     GATE_ELEMENT_RATIOS, "default")
+    return _persistent_parts(key, None)
+
+
+def _persistent_parts(key: tuple, speeds) -> dict:
+    """The JSON-ready key parts of :func:`checked_rfa`'s in-process key for :mod:`solver.rfa_cache`."""
+    (fp, mach, rho, _, tol, fmax, fit, n_lags, roots, _, ratios, max_err) = key
+    return {"model": fp, "mach": mach, "density_kg_m3": rho, "tolerance": tol,
+            "speeds": None if speeds is None else hashlib.sha1(np.ascontiguousarray(speeds).tobytes()).hexdigest(),
+            "max_frequency_hz": None if fmax is None else float(fmax), "fit": fit, "n_lags": n_lags,
+            "lag_roots": None if roots is None else (roots if isinstance(roots, str) else [float(x) for x in roots]),
+            "element_ratios": list(ratios), "max_fit_error": max_err}
 
 
 def rfa_check(model: ModalModel, machs=None, density_kg_m3: float | None = None, fit: str = "auto",
@@ -168,6 +207,15 @@ def rfa_check(model: ModalModel, machs=None, density_kg_m3: float | None = None,
     machs = model.gaf.mach if machs is None else np.atleast_1d(machs)
     out = [checked_rfa(model, float(m), density_kg_m3, fit=fit, accept=True, **kw)[1] for m in machs]
     return RfaCheck(model=model.name, machs=out)
+
+
+def gated_rfa(model: ModalModel, mach: float | None, density_kg_m3: float | None = None,
+              accept: bool = False) -> tuple[RationalAero, MachCheck]:
+    """(fit, check) the time domain integrates at ``mach``: :func:`checked_rfa` with ``fit="auto"``, one gate
+    per Mach at the model's density when it has one (the gate's speed range is the model's), else at
+    ``density_kg_m3`` (the run's).  :class:`~solver.rfa_gate.RfaGateError` when it fails unless ``accept``."""
+    return checked_rfa(model, mach, None if "density_kg_m3" in model.meta else density_kg_m3, fit="auto",
+                       accept=accept)
 
 
 def default_density(model: ModalModel, density_kg_m3: float | None) -> float:
@@ -331,9 +379,7 @@ def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = N
         if abs(float(rfa.mach) - mach) > 1e-12:
             raise ValueError(f"rfa is a fit at Mach {rfa.mach:g}, the run is at Mach {mach:g}")
     elif fit == "auto":
-        # one gate per Mach: at the model's density when it has one (the gate's speed range is the model's)
-        rfa, chk = checked_rfa(model, mach, None if "density_kg_m3" in model.meta else rho, fit="auto",
-                               accept=accept_rfa)
+        rfa, chk = gated_rfa(model, mach, rho, accept=accept_rfa)
         gate = chk.summary()
         if not chk.passed:
             warnings.append(f"accepted although it failed the RFA gate: {chk.failure_message}")

@@ -75,6 +75,10 @@ def _audit(event, args):
 
 sys.addaudithook(_audit)
 
+# the persistent RFA gate cache (solver.rfa_cache): a fresh temporary directory per session, never the user's
+# ~/.cache (the shipped table, models/data/rfa_fits, is read as in a fresh clone); subprocesses inherit it
+os.environ["FREEPLAY_RFA_CACHE"] = tempfile.mkdtemp(prefix="freeplay-rfa-cache-")
+
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):

@@ -38,7 +38,8 @@ __all__ = ["Case", "ResolvedCase", "resolve", "load", "registry_name", "is_model
            "table_surfaces", "surface_elements", "is_aircraft", "default_disturbance", "element_kinds",
            "SURFACE_ALL", "DISTURBANCES", "DEFAULT_MODAL_DISTURBANCE", "DEFAULT_HINGE_DISTURBANCE_DEG",
            "NoElementError", "disturbance_of", "check_run_settings", "check_output_path", "require_element",
-           "flight", "family_members", "family_key", "with_freeplay_law"]
+           "flight", "family_members", "family_key", "with_freeplay_law", "TIME_DOMAIN_FIT", "rfa_kwargs",
+           "rfa_gate", "rfa_block"]
 
 SURFACE_ALL = "all"                      #: surface choice that gives freeplay to every element
 DISTURBANCES = ("plunge", "modal", "hinge", "pulse")
@@ -371,7 +372,62 @@ class ResolvedCase:
         c = self.case
         return dict(density_kg_m3=self.density_kg_m3, mach=self.gaf_mach, freeplay_rad=dict(self.freeplay_rad),
                     disturbance=self.disturbance, duration_s=c.duration_s, dt_s=c.dt_s, formulation=c.formulation,
-                    integrator=c.integrator, element=self.element)
+                    integrator=c.integrator, element=self.element, **rfa_kwargs(c.accept_rfa))
+
+
+# ---------------------------------------------------------------- the RFA of the time domain
+#: the fit every time-domain run of a case integrates: the gated choice (solver.study.checked_rfa)
+TIME_DOMAIN_FIT = "auto"
+
+
+def rfa_kwargs(accept_rfa: bool = False) -> dict:
+    """The RFA settings of :func:`solver.study.run_lco` of every time-domain job: the gated fit, refused when
+    it fails the gate at the run's Mach unless ``accept_rfa`` (a case's ``accept_rfa``; then the result
+    carries the failed check)."""
+    return {"fit": TIME_DOMAIN_FIT, "accept_rfa": bool(accept_rfa)}
+
+
+def rfa_gate(model: ModalModel, machs, accept: bool = False, density_kg_m3: float | None = None) -> dict:
+    """The gate of the time-domain fit at each GAF Mach of ``machs`` (``None``: the model's first), before any
+    run: ``{"passed", "machs": [per-Mach block]}`` (the ``rfa_check`` block of a command's JSON).
+
+    ``density_kg_m3``: the runs' density, used by the gate only for a model without its own
+    (:func:`solver.study.gated_rfa`).  Raises :class:`solver.rfa_gate.RfaGateError` (a ValueError, one line
+    naming the Mach, the failed check and what to try) at the first Mach that fails, unless ``accept``.
+    """
+    from solver.study import gated_rfa
+    tab = [float(x) for x in np.atleast_1d(model.gaf.mach)]
+    todo = []
+    for m in (machs if machs is not None else [None]):
+        m = tab[0] if m is None else float(m)
+        if m not in todo:
+            todo.append(m)
+    blocks = []
+    for m in sorted(todo):
+        _, chk = gated_rfa(model, m, density_kg_m3, accept=accept)
+        blocks.append(rfa_block(chk.summary()))
+    return {"passed": all(b["passed"] for b in blocks), "accepted": any(b["accepted"] for b in blocks),
+            "machs": blocks}
+
+
+def rfa_block(mach_summary: dict) -> dict:
+    """The ``rfa_check`` entry of one Mach from :meth:`solver.rfa_gate.MachCheck.summary`: method,
+    lags/states, max and RMS fit error, the worst Δspeed and Δfrequency over the gate's cases, passed
+    (``accepted``: used although it failed), the failed check and the cases in full."""
+    cases = mach_summary["cases"]
+
+    def worst(key):
+        vals = [c[key] for c in cases if c.get(key) is not None]
+        return max(vals, key=abs) if vals else None
+    bad = [c for c in cases if not c["passed"]]
+    return {"mach": mach_summary["mach"], "method": mach_summary["method"], "n_lags": mach_summary["n_lags"],
+            "aero_states": mach_summary["aero_states"], "max_fit_error": mach_summary["max_error"],
+            "rms_fit_error": mach_summary["rms_error"], "d_speed": worst("d_speed"),
+            "d_frequency": worst("d_frequency"), "passed": mach_summary["passed"],
+            "accepted": mach_summary["accepted"],
+            "failed_check": None if not bad else f"{bad[0]['name']}: {bad[0]['failure']}",
+            "failure": mach_summary["failure"], "tolerance": mach_summary["tolerance"],
+            "speed_range_m_s": mach_summary["speed_range_m_s"], "cases": cases}
 
 
 def flight(model: ModalModel, case: Case, flags: Mapping | None = None,

@@ -29,13 +29,14 @@ from solver.study import DfCurve, FlutterStudy, LcoStudy, describing_function_cu
 
 from . import envelope as env
 from .case import (SURFACE_ALL, Case, ResolvedCase, check_run_settings, disturbance_of, load, require_element,
-                   resolve, surface_elements, surface_groups, table_surfaces)
+                   resolve, rfa_block, rfa_gate, rfa_kwargs, surface_elements, surface_groups, table_surfaces)
 from .rules import MAX_GRID_POINTS, MAX_MAP_POINTS, MAX_SPEEDS, check, check_count
 
 __all__ = ["LcoJob", "lco", "lco_summary", "hinge_stiffness_factors", "flutter", "matched_flutter", "df",
            "sweep", "speeds_for", "envelope_map", "envelope_grid_points", "at_points", "flight_points", "limits",
            "limits_table", "point_fields", "seat_output", "model_summary", "deck_flutter", "envelope_map_points",
-           "aircraft_sweep_machs", "sweep_speeds", "scale_df_curve", "MatchedFlutterStudy", "rfa_check"]
+           "aircraft_sweep_machs", "sweep_speeds", "scale_df_curve", "MatchedFlutterStudy", "rfa_check",
+           "model_rfa_check"]
 
 
 # ---------------------------------------------------------------- helpers
@@ -89,6 +90,9 @@ def lco_summary(st: LcoStudy, rc: ResolvedCase) -> dict:
     hinge-moment criterion)."""
     from solver.limits import hinge_moment_allowable
     doc = st.summary()
+    if st.rfa_check is not None:       # the gate of the fit the run integrated (one Mach)
+        b = rfa_block(st.rfa_check)
+        doc["rfa_check"] = {"passed": b["passed"], "accepted": b["accepted"], "machs": [b]}
     doc.update(rc.point)
     if rc.surface is not None:
         doc["surface"] = rc.surface
@@ -294,7 +298,8 @@ def sweep(case: Case, speeds, flags: Mapping | None = None, progress: Callable |
     v = speeds_for(m, speeds, f.get("speeds", "speeds"))
     if v is None:
         raise ValueError(f"{f.get('speeds', 'speeds')} [m/s] are required")
-    resolve(case.replace(speed_m_s=float(v[0])), f)        # every check before the first run
+    rc = resolve(case.replace(speed_m_s=float(v[0])), f)        # every check before the first run
+    gate = rfa_gate(rc.model, [rc.gaf_mach], case.accept_rfa, rc.density_kg_m3)   # and the RFA's
     jobs, rows = [], []
     for i, s in enumerate(v):
         j = lco(case.replace(speed_m_s=float(s)), f)
@@ -305,7 +310,7 @@ def sweep(case: Case, speeds, flags: Mapping | None = None, progress: Callable |
         if progress is not None:
             progress(i + 1, len(v))
     fp = case.freeplay_deg
-    return jobs, {"model": m.name, "freeplay_deg": fp, "rows": rows}
+    return jobs, {"model": m.name, "freeplay_deg": fp, "rows": rows, "rfa_check": gate}
 
 
 # ---------------------------------------------------------------- envelope
@@ -495,7 +500,7 @@ def point_fields(p) -> dict:
 
 def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, workers, combined=True,
                  progress=None, combined_tol: float = 1e-3, candidates: str = "critical", dt_s: float = 1e-3,
-                 hinge_moment_limit_nm: float | None = None) -> dict:
+                 hinge_moment_limit_nm: float | None = None, accept_rfa: bool = False) -> dict:
     """The allowable-freeplay table (``freeplay limits``, the app's view, the benchmark and the docs).
 
     Parameters
@@ -525,17 +530,23 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     hinge_moment_limit_nm : float, optional
         Limit hinge moment [N·m]: each surface row also gets the allowable freeplay by the 10 % criterion
         at its critical point.
+    accept_rfa : bool
+        Run even where the time-domain RFA fails its gate (:func:`~freeplay_app.core.case.rfa_gate`, checked
+        at every GAF Mach of ``points`` before the first run; refused otherwise).
 
     Returns
     -------
     dict
-        ``{"surfaces": [...], "combined": {...} or None, "runs": int}`` plus ``"combined_search"``.
+        ``{"surfaces": [...], "combined": {...} or None, "runs": int, "rfa_check": {...}}`` plus
+        ``"combined_search"``.
     """
     from solver.limits import combined_limits, surface_limits
     groups = {s: surface_elements(model, s, "surfaces", allow_all=False) for s in surfaces}
     if progress is not None and hasattr(progress, "phase"):
         progress.phase = "surfaces alone"
     run_kw = {"dt_s": dt_s} if dt_s != 1e-3 else {}
+    run_kw.update(rfa_kwargs(accept_rfa))
+    gate = _points_gate(model, points, accept_rfa)      # before the first run (and the workers inherit the fits)
     lims = surface_limits(model, groups, points, freeplay_rad=freeplay_rad, disturbance=disturbance_for(freeplay_rad),
                           duration_s=duration_s, workers=workers, progress=progress, **run_kw)
     runs = len(groups) * len(points)
@@ -567,7 +578,7 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
             row.update(_hinge_moment_row(model, groups[name], c, freeplay_rad, disturbance_for, duration_s,
                                          hinge_moment_limit_nm, run_kw))
         rows.append(row)
-    doc = {"surfaces": rows, "combined": None, "runs": runs}
+    doc = {"surfaces": rows, "combined": None, "runs": runs, "rfa_check": gate}
     with_lco = {k: v.allowable_rad for k, v in lims.items() if v.allowable_rad is not None}
     if combined and with_lco:
         if progress is not None and hasattr(progress, "phase"):
@@ -594,6 +605,21 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
                                for r in res["uniform_points"]]}
         doc["runs"] += res["runs"]
     return doc
+
+
+def _points_gate(model, points, accept_rfa: bool) -> dict:
+    """:func:`~freeplay_app.core.case.rfa_gate` at the GAF Mach of every point (and, for a model without a
+    density of its own, at each density of the points)."""
+    if "density_kg_m3" in model.meta:
+        return rfa_gate(model, sorted({p.mach for p in points}, key=lambda x: -1 if x is None else x), accept_rfa)
+    out = {"passed": True, "accepted": False, "machs": []}
+    for rho in sorted({p.density_kg_m3 for p in points}):
+        g = rfa_gate(model, sorted({p.mach for p in points if p.density_kg_m3 == rho},
+                                   key=lambda x: -1 if x is None else x), accept_rfa, rho)
+        out["passed"] &= g["passed"]
+        out["accepted"] |= g["accepted"]
+        out["machs"] += [dict(b, density_kg_m3=rho) for b in g["machs"]]
+    return out
 
 
 def _hinge_moment_row(model, elements, critical, freeplay_rad, disturbance_for, duration_s, limit_nm, run_kw):
@@ -649,7 +675,8 @@ def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid"
     disturbance_for(d0)                  # the disturbance's rules, before the first run
     tic = time.perf_counter()
     doc = limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, workers, combined=combined,
-                       progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm)
+                       progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm,
+                       accept_rfa=case.accept_rfa)
     doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers,
            "time_s": time.perf_counter() - tic, **doc}
     if not combined:
@@ -677,7 +704,10 @@ def model_summary(model_ref: str, n_modes: int | None = None, areas_mm2: Mapping
         from models.vla import build_structure
         s = build_structure(_models.kind_of(model_ref), n_modes=40 if n_modes is None else n_modes,
                             actuator_areas=areas or None, cache=cache)
-        return {"model": model_ref, **s.summary()}
+        doc = {"model": model_ref, **s.summary()}
+        if n_modes is None and not areas:           # the registry model: the fits its time domain integrates
+            doc["rfa_check"] = model_rfa_check(_models.build_cached(model_ref))
+        return doc
     if areas or n_modes is not None:
         raise ValueError(f"{f.get('n_modes', '--n-modes')} and the rod areas apply to the VLA structure only "
                          f"(vla-bush, vla-actuator), not {model_ref!r}")
@@ -695,10 +725,29 @@ def model_summary(model_ref: str, n_modes: int | None = None, areas_mm2: Mapping
                          for e in m.elements],
             "gaf": {"mach": [float(x) for x in np.atleast_1d(m.gaf.mach)], "k": [float(x) for x in m.gaf.k],
                     "ref_chord_m": m.gaf.ref_chord_m},
-            "source": m.meta.get("source", "registry")}
+            "source": m.meta.get("source", "registry"), "rfa_check": model_rfa_check(m)}
 
 
 # ---------------------------------------------------------------- RFA gate
+def model_rfa_check(model) -> dict:
+    """The ``rfa_check`` block of a model at every tabulated Mach (the fit its time domain integrates and its
+    gate, :func:`~freeplay_app.core.case.rfa_gate` without refusing), as ``freeplay model`` shows it and
+    ``freeplay import`` stores it (``meta["rfa_check"]``).  A block stored in the model file is used when its
+    fingerprint is the model's and its code version the current one; a model without a density of its own
+    (an import without flight defaults) has none: ``{"passed": None, "note": ...}``."""
+    from solver.rfa_cache import CODE_VERSION
+    from solver.rfa_gate import model_fingerprint
+    fp = model_fingerprint(model)
+    stored = model.meta.get("rfa_check")
+    if isinstance(stored, dict) and stored.get("model_fingerprint") == fp and stored.get("code") == CODE_VERSION:
+        return stored
+    if "density_kg_m3" not in model.meta:
+        return {"passed": None, "machs": [], "model_fingerprint": fp, "code": CODE_VERSION,
+                "note": "no density of its own: each time-domain run is gated at its own density"}
+    return {**rfa_gate(model, [float(x) for x in np.atleast_1d(model.gaf.mach)], accept=True),
+            "model_fingerprint": fp, "code": CODE_VERSION}
+
+
 def rfa_check(model_ref: str, mach=None, fit: str = "roger", element_kind: str | None = None,
               flags: Mapping | None = None) -> dict:
     """The RFA gate (:mod:`solver.rfa_gate`) at ``mach`` (one, a list, or every tabulated Mach):

@@ -123,7 +123,12 @@ def test_gate_catches_a_poor_fit(airfoil):
     msg = chk.failure_message
     assert "Mach 0" in msg and "flap free" in msg and "where p-k is stable" in msg and "fit='auto'" in msg
     err = RfaGateError(RfaCheck("bad", [chk]))
-    assert isinstance(err, ValueError) and str(err) == msg and err.check.summary()["passed"] is False
+    assert isinstance(err, ValueError) and err.check.summary()["passed"] is False
+    # the refusal is one line: the Mach, the first failed case, what to try
+    brief = str(err)
+    assert brief == chk.brief_message and "\n" not in brief and len(brief) < len(msg)
+    assert brief.startswith("RFA gate failed at Mach 0: nominal: ") and "more failed case" in brief
+    assert "--accept-rfa" in brief and "max fit error" in brief
     with pytest.raises(RfaGateError, match="Mach 0"):
         checked_rfa(bad, 0.0, fit="roger", n_lags=2)
     r, acc = checked_rfa(bad, 0.0, fit="roger", n_lags=2, accept=True)
