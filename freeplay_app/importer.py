@@ -160,6 +160,8 @@ def import_uploads(files: dict, registry: SessionRegistry | None = None):
                                  study=one("study"), root=root)
         except (ValueError, KeyError, IndexError, OverflowError, FloatingPointError) as exc:
             raise UploadError(str(exc)) from None
+    from .core.jobs import model_rfa_check
+    res.model.meta["rfa_check"] = model_rfa_check(res.model)      # the time-domain fits and their gate
     name = registry.add(res.model) if registry is not None else None
     return name, res
 
@@ -182,6 +184,11 @@ def report_html(name: str | None, res) -> str:
     rows.append(("deck units", f"{d['units']['length']}, {d['units']['mass']} (shown in SI)"))
     for fc in d.get("flight_conditions", []):
         rows.append(("from the deck", fc["description"]))
+    for b in (res.model.meta.get("rfa_check") or {}).get("machs", []):
+        rows.append((f"time-domain RFA, Mach {b['mach']:g}",
+                     f"{b['method']}, {b['aero_states']} states, fit error {b['max_fit_error']:.1%}: "
+                     + ("checked against p-k" if b["passed"] else f"FAILS its check ({b['failed_check']}): "
+                                                                   f"time-domain runs refused")))
     body = "".join(f"<tr><td class='k'>{esc(k)}</td><td>{esc(str(v))}</td></tr>" for k, v in rows)
     warn = "".join(f"<li>{esc(w)}</li>" for w in res.warnings)
     return (f"<div class='fp-import' data-ok='1'><table>{body}</table>"

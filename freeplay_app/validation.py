@@ -496,27 +496,33 @@ def _gate_value(mach_summary: dict) -> float:
 
 @row(*RFA_GATE_ROWS)
 def _rfa_gate_rows():
-    """Today's time-domain fit (4 geometric Roger lags) against p-k on the tabulated GAFs, per Mach
-    (solver.rfa_gate: the nominal system and every element at 0, 0.25, 0.5 x its stiffness, within 2 % in
-    flutter speed and frequency, and no state-space instability p-k does not have)."""
+    """The fit the time domain integrates (the gated choice, solver.study.gated_rfa: the fewest aerodynamic
+    states that pass) against p-k on the tabulated GAFs, per Mach (solver.rfa_gate: the nominal system and
+    every element at 0, 0.25, 0.5 x its stiffness, within 2 % in flutter speed and frequency, and no
+    state-space instability p-k does not have); where no fit passes, the best one tried.  The details give
+    today's former default (4 geometric Roger lags) beside it."""
     from solver.study import rfa_check
     out = []
     for name, build, machs in RFA_GATE_MODELS:
         m = build()
         for mach in machs:
             speeds = RFA_GATE_SPEEDS.get((name, mach))
-            ms = rfa_check(m, [mach], fit="roger",
-                           **({} if speeds is None else {"speeds_m_s": speeds})).summary()["machs"][0]
+            kw = {} if speeds is None else {"speeds_m_s": speeds}
+            ms = rfa_check(m, [mach], fit="auto", **kw).summary()["machs"][0]
+            old = rfa_check(m, [mach], fit="roger", **kw).summary()["machs"][0]
             out.append(ValidationRow(
                 f"rfa-gate-{name}-{ms['mach']:g}", _gate_value(ms), 0.0,
                 "worst |state space / p-k - 1| (flutter speed, frequency)", 0.02,
                 "the project's own frequency-domain answer: p-k on the tabulated GAFs (validated against Nastran's "
                 "QHH and Theodorsen); gate of issue 15", tolerance_kind="absolute",
-                details={"passed": ms["passed"], "method": ms["method"], "aero_states": ms["aero_states"],
-                         "max_fit_error": ms["max_error"], "rms_fit_error": ms["rms_error"],
-                         "failure": ms["failure"], "cases": ms["cases"]},
+                details={"passed": ms["passed"], "method": ms["method"], "n_lags": ms["n_lags"],
+                         "aero_states": ms["aero_states"], "max_fit_error": ms["max_error"],
+                         "rms_fit_error": ms["rms_error"], "failure": ms["failure"], "cases": ms["cases"],
+                         "tried": len(ms["tried"]),
+                         "geometric_4_lags": {"value": _gate_value(old), "passed": old["passed"],
+                                              "aero_states": old["aero_states"], "max_fit_error": old["max_error"]}},
                 command=f"freeplay rfa-check --model {'<bah.npz>' if name == 'bah' else name} "
-                        f"--mach {ms['mach']:g} --json"))
+                        f"--mach {ms['mach']:g} --fit auto --json"))
     return out
 
 

@@ -17,6 +17,12 @@ equivalent stiffnesses an LCO passes through, :data:`GATE_ELEMENT_RATIOS`):
   the state space is unstable, p-k is not and no p-k crossing is within
   ``tolerance``) up to the top of the range.
 
+A p-k onset that no grid speed shows unstable (onset and return to stable
+between two grid speeds) is confirmed by p-k on :data:`N_REFINE` speeds over
+the neighbouring grid intervals before it counts; one the refinement does not
+reproduce is a branch-tracking artefact of the grid and is dropped (listed in
+the case's ``pk_unconfirmed_m_s``).
+
 Both analyses count only roots up to ``max_frequency_hz`` (default
 ``model.meta["cutoff_hz"]``, the band the modal basis is meant for; ∞
 otherwise); real roots (divergence, aerodynamic lag roots) always count.
@@ -49,6 +55,7 @@ GATE_ELEMENT_RATIOS = (0.0, 0.25, 0.5)
 G_NOISE = 1e-8              #: |g| at or below this counts as neutral (solver.pk's rounding level)
 N_SPEEDS = 60
 FREQUENCY_FLOOR_HZ = 1e-3   #: frequencies below this compare absolutely (a divergence is a 0 Hz root)
+N_REFINE = 41               #: speeds of the refined p-k that confirms an onset no grid speed shows unstable
 
 
 GATE_SPEED_MARGIN = 1.2      #: envelope models: checked up to this × the fastest matched speed a table serves
@@ -125,7 +132,8 @@ class PkReference:
     flutter_speed_m_s: float | None
     flutter_frequency_hz: float | None
     unstable: np.ndarray                  #: (nv,) bool, an in-band branch with g > 0 at each grid speed
-    crossing_speeds_m_s: np.ndarray       #: every in-band damping crossing (onset or not)
+    crossing_speeds_m_s: np.ndarray       #: every in-band damping crossing (onset or not), unconfirmed ones aside
+    unconfirmed_m_s: list = field(default_factory=list)   #: onsets a refined p-k did not reproduce (dropped)
 
 
 @dataclass
@@ -143,6 +151,7 @@ class GateCase:
     spurious_speed_m_s: float | None      #: lowest grid speed where only the state space is unstable
     passed: bool
     failure: str | None = None
+    pk_unconfirmed_m_s: list = field(default_factory=list)   #: p-k onsets dropped by the refinement
 
     def summary(self) -> dict:
         return dict(self.__dict__)
@@ -308,13 +317,37 @@ def pk_reference(model: ModalModel, mach: float, density: float, speeds, ratios,
     band = pk.frequency_hz <= fmax
     unstable = np.any((pk.damping_g > G_NOISE) & band, axis=0)
     cr = [c for c in pk.crossings if c.frequency_hz <= fmax]
-    ons = [c for c in cr if c.onset]
+    # an onset whose instability no grid speed shows (it returns to stable before the next grid speed) is
+    # checked by p-k on a refined grid over the neighbouring grid intervals: a branch-tracking artefact of the
+    # grid (on vla-bush Mach 0.9 an onset/return pair 0.9 m/s apart that 120 speeds over 300-367 m/s do not
+    # find) is dropped, a real narrow instability is kept with the refined crossing
+    solver = pk_flutter if pk_solver is None else pk_solver
+    ons, dropped = [], []
+    for c in (c for c in cr if c.onset):
+        i = int(np.clip(np.searchsorted(speeds, c.speed_m_s), 1, speeds.size - 1))
+        if unstable[i - 1] or unstable[i]:          # the grid sees it (p-k refines the crossing itself)
+            ons.append(c)
+            continue
+        fine = np.linspace(speeds[max(i - 2, 0)], speeds[min(i + 1, speeds.size - 1)], N_REFINE)
+        pf = solver(model, density, fine, mach=mach, stiffness_ratios=ratios, rfa=extrapolation)
+        fb = pf.frequency_hz <= fmax
+        if np.any((pf.damping_g > G_NOISE) & fb):
+            ons.extend([x for x in pf.crossings if x.onset and x.frequency_hz <= fmax] or [c])
+        else:
+            dropped.append(float(c.speed_m_s))
+    ons.sort(key=lambda x: x.speed_m_s)
+    cr = [c for c in cr if not any(abs(c.speed_m_s - v) <= 1e-12 * max(v, 1.0) for v in dropped)]
+    # a crossing whose onset was dropped: its return to stable is dropped with it (the next crossing above)
+    for v in dropped:
+        later = [c for c in cr if not c.onset and c.speed_m_s > v]
+        if later:
+            cr.remove(min(later, key=lambda x: x.speed_m_s))
     vf, ff = (ons[0].speed_m_s, ons[0].frequency_hz) if ons else (None, None)
     if unstable[0]:
         j = int(np.argmax(np.where(band[:, 0], pk.damping_g[:, 0], -np.inf)))
         vf, ff = float(speeds[0]), float(pk.frequency_hz[j, 0])
     ref = PkReference(speeds_m_s=speeds, flutter_speed_m_s=vf, flutter_frequency_hz=ff, unstable=unstable,
-                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]))
+                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]), unconfirmed_m_s=dropped)
     if len(_PK_CACHE) > 512:
         _PK_CACHE.clear()
     _PK_CACHE[key] = ref
@@ -384,7 +417,8 @@ def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol) -
                         f"(spurious instability below the top of the range, {speeds[-1]:.4g} m/s)")
     return GateCase(name=name, stiffness_ratios=[float(r) for r in ratios], pk_speed_m_s=vp, pk_frequency_hz=fp,
                     ss_speed_m_s=vs, ss_frequency_hz=fs, d_speed=dv, d_frequency=df, spurious_speed_m_s=spurious,
-                    passed=not failures, failure="; ".join(failures) or None)
+                    passed=not failures, failure="; ".join(failures) or None,
+                    pk_unconfirmed_m_s=list(ref.unconfirmed_m_s))
 
 
 def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, density: float | None = None,

@@ -201,3 +201,31 @@ def test_run_lco_on_the_gated_fit(airfoil):
         run_lco(airfoil, 9.0, duration_s=0.1, rfa=dataclasses.replace(fit, mach=0.5))
     with pytest.raises(ValueError, match="element_ratios"):
         gate_fit(airfoil, fit, element_ratios=(1.0,))
+
+
+def test_pk_grid_artefacts_are_dropped(airfoil):
+    """The p-k reference of the gate: an onset/return pair between two grid speeds that a refined p-k does not
+    reproduce (a branch-tracking artefact, as on vla-bush Mach 0.9 'elevator at 0.5': onset 337.2, return
+    338.1 m/s on the 60-speed grid, none on 120 speeds over 300-367 m/s) is dropped, not compared."""
+    from solver.pk import FlutterCrossing
+    from solver.rfa_gate import pk_reference
+    fit = prepare_rfa(airfoil)
+    coarse = np.linspace(2.0, 30.0, 8)
+    ones = np.ones(1)
+    ref = pk_reference(airfoil, 0.0, 1.225, coarse, ones, extrapolation=fit)
+    assert ref.flutter_speed_m_s is not None and not ref.unconfirmed_m_s
+
+    def blip(model, density, speeds, **kw):
+        r = pk_flutter(model, density, speeds, **kw)
+        if speeds.size == coarse.size:           # the grid run only: a pair 0.1 m/s apart inside a stable step
+            v = 0.5 * (coarse[1] + coarse[2])
+            r = dataclasses.replace(r, crossings=sorted(r.crossings + [FlutterCrossing(0, v, 3.0, True),
+                                                                        FlutterCrossing(0, v + 0.1, 3.0, False)],
+                                                        key=lambda c: c.speed_m_s))
+        return r
+    art = pk_reference(airfoil, 0.0, 1.225, coarse, ones, extrapolation=fit, pk_solver=blip)
+    assert art.unconfirmed_m_s == [pytest.approx(0.5 * (coarse[1] + coarse[2]))]
+    assert art.flutter_speed_m_s == pytest.approx(ref.flutter_speed_m_s)
+    assert art.crossing_speeds_m_s.size == ref.crossing_speeds_m_s.size
+    chk = gate_fit(airfoil, fit, speeds=coarse, element_ratios=(), pk_solver=blip)
+    assert chk.cases[0].pk_unconfirmed_m_s and chk.cases[0].pk_speed_m_s == pytest.approx(ref.flutter_speed_m_s)
