@@ -613,11 +613,13 @@ def build_parser() -> argparse.ArgumentParser:
                                     "checked against p-k on the tabulated GAFs (flutter speed and frequency of the "
                                     "nominal system and of every element at 0, 0.25, 0.5 x its stiffness, within "
                                     "2 %, and no instability p-k does not have). --fit auto: the fit with the fewest "
-                                    "aerodynamic states that passes. The aircraft costs ~10-30 s per Mach.")
+                                    "aerodynamic states that passes (the default; the time domain's). Cached: the aircraft costs "
+                                    "10-600 s per Mach once, then nothing (solver.rfa_cache).")
     model_opts(sp)
     sp.add_argument("--mach", type=_numbers("--mach"), default=None, help="tabulated GAF Mach(s) (default: all)")
-    sp.add_argument("--fit", choices=["roger", "auto"], default="roger",
-                    help="roger: today's time-domain fit (4 geometric lags); auto: the gated choice")
+    sp.add_argument("--fit", choices=["roger", "auto"], default="auto",
+                    help="auto (default): the fit the time domain integrates, the gated choice; roger: the former "
+                         "default fit (4 geometric lags)")
     sp.add_argument("--strict", action="store_true", help="exit 1 if a Mach fails")
     sp.set_defaults(func=cmd_rfa_check)
 

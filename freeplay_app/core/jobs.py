@@ -748,14 +748,14 @@ def model_rfa_check(model) -> dict:
             "model_fingerprint": fp, "code": CODE_VERSION}
 
 
-def rfa_check(model_ref: str, mach=None, fit: str = "roger", element_kind: str | None = None,
+def rfa_check(model_ref: str, mach=None, fit: str = "auto", element_kind: str | None = None,
               flags: Mapping | None = None) -> dict:
     """The RFA gate (:mod:`solver.rfa_gate`) at ``mach`` (one, a list, or every tabulated Mach):
     the state space of the fit against p-k on the tabulated GAFs — nominal system and every element at
     0, 0.25, 0.5 × its stiffness — as the JSON ``rfa_check`` block.
 
-    ``fit``: ``"roger"`` checks the fit the time domain uses today; ``"auto"`` the fit with the fewest
-    aerodynamic states that passes (:func:`solver.study.checked_rfa`).
+    ``fit``: ``"auto"`` (default) the fit the time domain integrates, the one with the fewest aerodynamic
+    states that passes (:func:`solver.study.checked_rfa`); ``"roger"`` the former default (4 geometric lags).
     """
     from solver.study import RFA_FITS
     from solver.study import rfa_check as _check

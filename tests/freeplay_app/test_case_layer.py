@@ -195,9 +195,11 @@ def test_study_inputs_come_from_the_case_layer():
 
 
 def test_rfa_check_command(capsys):
-    d = cli_json(capsys, "rfa-check", "--model", "airfoil")
+    d = cli_json(capsys, "rfa-check", "--model", "airfoil", "--fit", "roger")
     (m,) = d["machs"]
     assert d["passed"] and m["passed"] and m["method"] == "roger" and m["aero_states"] == 12
+    (auto,) = cli_json(capsys, "rfa-check", "--model", "airfoil")["machs"]       # default: the time domain's fit
+    assert auto["passed"] and auto["aero_states"] <= m["aero_states"] and auto["max_error"] <= m["max_error"]
     names = {c["name"] for c in m["cases"]}
     assert "nominal" in names and any("flap" in n for n in names)
     rc, _, err = cli(capsys, "rfa-check", "--model", "airfoil", "--mach", "0.5")

@@ -135,7 +135,7 @@ def test_every_command_on_the_bah_worked_example(bah_dir, tmp_path):
     assert d["n_modes"] == 10 and d["elements"] == []
     p = run("envelope-map", "--model", out)
     assert p.returncode == 2 and "aircraft" in p.stderr
-    d = json.loads(run("rfa-check", "--model", out, "--mach", "0", "--json").stdout)
+    d = json.loads(run("rfa-check", "--model", out, "--mach", "0", "--fit", "roger", "--json").stdout)
     assert d["machs"][0]["mach"] == 0.0 and d["machs"][0]["method"] == "roger"
 
 
