@@ -132,7 +132,7 @@ def result_card(lco: LcoStudy | None, flutter: FlutterStudy | None = None, free:
 def rfa_badge(lco: LcoStudy) -> dict:
     """``rfa`` (badge: the RFA the run integrated was checked against p-k, or accepted although it failed)
     and ``rfa_detail`` (the fit and the gate's margins, shown on demand)."""
-    chk = lco.rfa_check
+    chk = getattr(lco, "rfa_check", None)
     if chk is None:
         return {"rfa": "RFA not checked", "rfa_key": "none",
                 "rfa_detail": "this run's rational approximation was not checked against p-k"}

@@ -34,10 +34,11 @@ def test_default_study_is_the_elevator_of_the_aircraft_at_a_matched_point(air):
     assert dict(inp.freeplay_rad) == {"aileron_left": 0.0, "aileron_right": 0.0,
                                       "elevator": pytest.approx(np.deg2rad(0.5)), "rudder": 0.0}
     assert inp.disturbance.kind == "hinge" and inp.disturbance.amplitude == pytest.approx(np.deg2rad(1.0))
-    # the app's run is run_lco of these inputs
+    # the app's run is run_lco of these inputs, on the gated RFA (issue 15)
     direct = run_lco(models.build_cached("vla-bush"), v, density_kg_m3=rho, mach=inp.mach,
                      freeplay_rad=dict(inp.freeplay_rad), disturbance=inp.disturbance, duration_s=3.0,
-                     element="elevator")
+                     element="elevator", fit="auto")
+    assert air.lco.rfa_check["passed"] and air.lco.rfa_check["mach"] == 0.7
     assert air.lco.metrics.status == direct.metrics.status
     np.testing.assert_allclose(air.lco.result.hinge, direct.result.hinge, rtol=0, atol=1e-12)
     card = air.card()

@@ -52,8 +52,10 @@ def study():
 
 
 def direct(speed=17.447, freeplay_deg=2.12, **kw):
+    # the app integrates the gated RFA (issue 15), as every study-layer run
     return run_lco(models.build_cached("airfoil"), speed, freeplay_rad=np.deg2rad(freeplay_deg),
-                   disturbance=kw.pop("disturbance", DEFAULT_DISTURBANCE), duration_s=kw.pop("duration_s", 5.0), **kw)
+                   disturbance=kw.pop("disturbance", DEFAULT_DISTURBANCE), duration_s=kw.pop("duration_s", 5.0),
+                   fit="auto", **kw)
 
 
 def same_run(a, b):
@@ -221,7 +223,7 @@ def test_model_change_adapts_and_recomputes_once():
     assert s.recomputations == {**r, "lco": r["lco"] + 1, "flutter": r["flutter"] + 1, "df": r["df"] + 1}
     assert s.speed_m_s == 17.447 and s.surface == "flap"
     ref = run_lco(models.build_cached("airfoil-conner"), 17.447, freeplay_rad=np.deg2rad(2.12),
-                  disturbance=DEFAULT_DISTURBANCE)
+                  disturbance=DEFAULT_DISTURBANCE, fit="auto")
     same_run(s.lco, ref)
 
 
@@ -234,7 +236,7 @@ def test_two_surface_model_all_and_single(fake_registry):
     s.freeplay_deg = 0.8
     assert dict(s.inputs().freeplay_rad) == {"flap": 0.0, "pitch": pytest.approx(np.deg2rad(0.8))}
     same_run(s.lco, run_lco(model, 17.447, freeplay_rad={"flap": 0.0, "pitch": float(np.deg2rad(0.8))},
-                            disturbance=DEFAULT_DISTURBANCE, element="pitch"))
+                            disturbance=DEFAULT_DISTURBANCE, element="pitch", fit="auto"))
     # all: each surface its own freeplay
     s.surface = SURFACE_ALL
     s.freeplay_by_surface_deg = {"flap": 2.0, "pitch": 0.3}
@@ -242,7 +244,8 @@ def test_two_surface_model_all_and_single(fake_registry):
     assert inp.element == "flap"
     fp = {"flap": float(np.deg2rad(2.0)), "pitch": float(np.deg2rad(0.3))}
     assert dict(inp.freeplay_rad) == pytest.approx(fp)
-    same_run(s.lco, run_lco(model, 17.447, freeplay_rad=fp, disturbance=DEFAULT_DISTURBANCE, element="flap"))
+    same_run(s.lco, run_lco(model, 17.447, freeplay_rad=fp, disturbance=DEFAULT_DISTURBANCE, element="flap",
+                            fit="auto"))
 
 
 def test_envelope_model_uses_mach_and_altitude(fake_registry, fake_atmosphere):
