@@ -151,7 +151,7 @@ def _case(args) -> Case:
               disturbance_mode=g("mode", 0), formulation=g("method", "equivalent-stiffness"),
               integrator=g("integrator", "auto"), duration_s=g("duration", 5.0), dt_s=g("dt", 1e-3),
               gap_offset_deg=g("gap_offset_deg", 0.0), preload_nm=g("preload_nm", 0.0),
-              hinge_moment_limit_nm=g("hinge_moment_limit_nm"))
+              hinge_moment_limit_nm=g("hinge_moment_limit_nm"), accept_rfa=bool(g("accept_rfa", False)))
     return Case(**kw)
 
 
@@ -293,6 +293,7 @@ def cmd_lco(args):
                 print(f"  hinge moment {10 * d['hinge_moment_ratio']:.1f} % of the limit "
                       f"{d['hinge_moment_limit_nm']:g} N m; allowable (10 % criterion) "
                       f"±{sig(d['allowable_freeplay_hinge_moment_deg'])} deg")
+        _print_rfa(d.get("rfa_check"))
         for w in d.get("warnings") or []:
             print(f"  warning: {w}")
         print(f"  {d['integrator']} integrator, {d['n_switches']} switches, run time {d['run_time_s'] * 1e3:.1f} ms")
@@ -302,6 +303,16 @@ def cmd_lco(args):
                   f"slow motion ×{an['slow_motion']:g}"
                   + (f", deflection ×{an['deflection_scale']:g}" if "deflection_scale" in an else "") + ")")
     _print(doc, args.json, human)
+
+
+def _print_rfa(block):
+    """One line per Mach of a command's ``rfa_check`` block (the fit the time domain integrated)."""
+    for b in (block or {}).get("machs", []):
+        dv, df = b.get("d_speed"), b.get("d_frequency")
+        worst = "" if dv is None else f", worst dV {dv:+.2%} df {df:+.2%}"
+        print(f"  RFA at Mach {b['mach']:g}: {b['method']} fit, {b['aero_states']} aerodynamic states, fit error max "
+              f"{b['max_fit_error']:.1%} -> gate " + ("passed" if b["passed"] else "FAILED (accepted: --accept-rfa)")
+              + worst)
 
 
 def cmd_df(args):
@@ -385,6 +396,7 @@ def _sweep_speeds(args):
         for r in d["rows"]:
             print(f"{r['speed_m_s']:8.3f} m/s  {r['status']:16s}  RMS {r['hinge_rms_deg']:7.3f} deg  "
                   f"{r['frequency_hz']:7.3f} Hz")
+        _print_rfa(d.get("rfa_check"))
     _print(doc, args.json, human)
 
 
@@ -507,6 +519,7 @@ def cmd_limits(args):
             if c:
                 print(f"  combined ({meth}) at {c['label']}: "
                       + ", ".join(f"{k} ±{sig(v)} deg" for k, v in c["freeplay_deg"].items()))
+        _print_rfa(d.get("rfa_check"))
     _print(doc, args.json, human)
 
 
@@ -595,6 +608,11 @@ def cmd_model(args):
         for e in d.get("elements") or []:
             print(f"  element {e['name']} ({e['kind']}): {e['stiffness_nm_per_rad']:.4g} N m/rad, "
                   f"freeplay ±{sig(e['freeplay_deg'])} deg")
+        rc = d.get("rfa_check")
+        if rc:
+            print("time-domain RFA per Mach (gated against p-k):" if rc.get("machs") else
+                  f"time-domain RFA: {rc.get('note', 'not checked')}")
+            _print_rfa(rc)
     _print(doc, args.json, human)
 
 
@@ -656,6 +674,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="m (plunge) / modal unit (modal) / deg (hinge, pulse)")
         sp.add_argument("--mode", type=_integer("--mode"), default=0, help="mode index for --disturbance modal")
         law_opts(sp)
+        sp.add_argument("--accept-rfa", action="store_true",
+                        help="run even where the time-domain RFA fails its check against p-k at the Mach used "
+                             "(refused otherwise, exit 2; the result carries the failed check: rfa_check)")
 
     surface_help = "control surface (aircraft: aileron, aileron_left, aileron_right, elevator, rudder; all)"
 
@@ -789,11 +810,13 @@ def build_parser() -> argparse.ArgumentParser:
                                     "checked against p-k on the tabulated GAFs (flutter speed and frequency of the "
                                     "nominal system and of every element at 0, 0.25, 0.5 x its stiffness, within "
                                     "2 %, and no instability p-k does not have). --fit auto: the fit with the fewest "
-                                    "aerodynamic states that passes. The aircraft costs ~10-30 s per Mach.")
+                                    "aerodynamic states that passes (the default; the time domain's). Cached: the aircraft costs "
+                                    "10-600 s per Mach once, then nothing (solver.rfa_cache).")
     model_opts(sp)
     sp.add_argument("--mach", type=_numbers("--mach"), default=None, help="tabulated GAF Mach(s) (default: all)")
-    sp.add_argument("--fit", choices=["roger", "auto"], default="roger",
-                    help="roger: today's time-domain fit (4 geometric lags); auto: the gated choice")
+    sp.add_argument("--fit", choices=["roger", "auto"], default="auto",
+                    help="auto (default): the fit the time domain integrates, the gated choice; roger: the former "
+                         "default fit (4 geometric lags)")
     sp.add_argument("--strict", action="store_true", help="exit 1 if a Mach fails")
     sp.set_defaults(func=cmd_rfa_check)
 
