@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
-from .case import SURFACE_ALL, Case, load, resolve, surface_elements
+from .case import SURFACE_ALL, Case, load, resolve, rfa_kwargs, surface_elements
 from .rules import check
 from .sweep import CASE_FIELDS, SweepDefinition, case_of, points
 
@@ -209,7 +209,7 @@ def _allowable(rc) -> dict:
     name = rc.surface or rc.element
     lim = surface_limits(rc.model, {name: els}, [fp], freeplay_rad=rc.element_freeplay_rad,
                          disturbance=rc.disturbance, duration_s=c.duration_s, workers=1, dt_s=c.dt_s,
-                         formulation=c.formulation, integrator=c.integrator)[name]
+                         formulation=c.formulation, integrator=c.integrator, **rfa_kwargs(c.accept_rfa))[name]
     r = lim.points[0]
     return {"allowable_freeplay_deg": _deg(r.allowable_rad), "allowable_status": r.status,
             "allowable_seat_accel_rms_g": r.acceleration_rms_g, "allowable_frequency_hz": r.frequency_hz,
