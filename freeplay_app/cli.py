@@ -321,27 +321,30 @@ def cmd_sweep(args):
 
 
 class ProgressBar:
-    """``progress(done, total)`` drawing a bar on stderr, only when stderr is a terminal."""
+    """``progress(done, total)`` drawing a tqdm bar on stderr, only when stderr is a terminal (never on stdout:
+    ``--json`` output stays clean); a ``phase`` attribute names the current phase."""
 
-    def __init__(self, label: str = "runs", stream=None, width: int = 30):
-        import time
+    def __init__(self, label: str = "runs", stream=None):
         self.stream = sys.stderr if stream is None else stream
         self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.label, self.width, self.t0, self._time = label, width, time.perf_counter(), time.perf_counter
-        self.phase = ""
+        self.label, self.phase, self._bar = label, "", None
 
     def __call__(self, done: int, total: int) -> None:
         if not self.enabled:
             return
-        n = int(self.width * done / max(total, 1))
-        self.stream.write(f"\r  {self.phase:<22s} [{'#' * n}{'.' * (self.width - n)}] {done}/{total} {self.label}"
-                          f"  {self._time() - self.t0:6.1f} s")
-        self.stream.flush()
+        from tqdm import tqdm
+        if self._bar is None:
+            self._bar = tqdm(total=total, unit=f" {self.label}", file=self.stream, dynamic_ncols=True, leave=True)
+        if self._bar.total != total:
+            self._bar.total = total
+        if self._bar.desc != self.phase:
+            self._bar.set_description_str(self.phase, refresh=False)
+        self._bar.update(done - self._bar.n)
 
     def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def cmd_limits(args):
@@ -350,7 +353,7 @@ def cmd_limits(args):
     try:
         doc = jobs.limits(_case(args), surfaces=surfaces, speeds=args.speeds, at=args.at, points=args.points,
                           altitude_step_ft=args.altitude_step_ft, combined=args.combined, workers=args.workers,
-                          progress=bar, flags=FLAGS)
+                          progress=bar, flags=FLAGS, scheduler=args.scheduler)
     finally:
         bar.close()
 
@@ -584,7 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="explicit matched point (repeatable), must be inside the envelope")
     sp.add_argument("--combined", action="store_true", help="also the combined limits (all surfaces at once)")
     sp.add_argument("--workers", type=_integer("--workers"), default=os.cpu_count() or 1,
-                    help="local processes for the runs")
+                    help="worker processes of the local Dask cluster (default: CPU count; 1: in this process)")
+    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on this Dask scheduler instead of a local cluster")
     sp.set_defaults(func=cmd_limits)
 
     sp = sub.add_parser("rfa-check", help="the RFA gate: state space against p-k per tabulated Mach",

@@ -29,8 +29,7 @@ thesis Table 5.1).  Runs over many points go to local processes
 from __future__ import annotations
 
 import dataclasses
-import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, as_completed, wait
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -206,36 +205,69 @@ def _run_point(args) -> PointResult:
                        allowable_rad=allow, hinge_moment_nm=hinge_moment_amplitude(st))
 
 
-def run_many(fn: Callable, tasks: list, workers: int | None = None, progress: Callable | None = None) -> list:
-    """``[fn(t) for t in tasks]`` over local processes (``workers`` default: CPU count; 1 = in-process).
+def _run_points(args) -> list:
+    """The runs of several surfaces at one flight point (one task: they share the point's state space and,
+    where their stiffness configuration agrees, its eigendecompositions, :mod:`solver.timedomain.shared`)."""
+    model, point, runs, duration_s, limit_g, kw = args
+    return [_run_point((model, element, point, fp, dist, duration_s, limit_g, kw)) for element, fp, dist in runs]
 
-    ``progress(done, total)`` is called as results arrive (in the calling process).
+
+def run_many(fn: Callable, tasks: list, executor: Executor | None = None, progress: Callable | None = None,
+             on_result: Callable | None = None, weight: Callable | None = None) -> list:
+    """``[fn(t) for t in tasks]``, in this process or on ``executor``.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (picklable) of one task.
+    tasks : list
+    executor : concurrent.futures.Executor, optional
+        Where the tasks run (e.g. the Dask executor of :func:`freeplay_app.core.engine.executor`); default
+        in this process, one after the other.  Tasks are submitted in order (the longest first, where the
+        caller knows them).
+    progress : callable, optional
+        ``progress(done, total)``, called in the calling thread as results arrive; ``done`` and ``total``
+        count ``weight(task)`` (default 1 per task).
+    on_result : callable, optional
+        ``on_result(index, result)`` as each result arrives (the calling thread).
+
+    Returns
+    -------
+    list
+        The results in the order of ``tasks``.
     """
-    workers = os.cpu_count() or 1 if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
+    w = [1 if weight is None else int(weight(t)) for t in tasks]
+    total, done = sum(w), 0
     out = [None] * len(tasks)
-    if workers == 1 or len(tasks) <= 1:
+    if executor is None:
         for i, t in enumerate(tasks):
             out[i] = fn(t)
+            done += w[i]
+            if on_result:
+                on_result(i, out[i])
             if progress:
-                progress(i + 1, len(tasks))
+                progress(done, total)
         return out
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as ex:
-        futs = {ex.submit(fn, t): i for i, t in enumerate(tasks)}
-        done = 0
-        from concurrent.futures import as_completed
+    futs = {executor.submit(fn, t): i for i, t in enumerate(tasks)}
+    try:
         for f in as_completed(futs):
-            out[futs[f]] = f.result()
-            done += 1
+            i = futs[f]
+            out[i] = f.result()
+            done += w[i]
+            if on_result:
+                on_result(i, out[i])
             if progress:
-                progress(done, len(tasks))
+                progress(done, total)
+    except BaseException:
+        for f in futs:
+            f.cancel()
+        raise
     return out
 
 
 def surface_limit(model: ModalModel, element: str, points: list[FlightPoint], freeplay_rad: float = np.deg2rad(1.0),
                   disturbance: Disturbance | None = None, duration_s: float = 5.0,
-                  limit_g: float = ACCELERATION_LIMIT_G, workers: int | None = 1, progress=None,
+                  limit_g: float = ACCELERATION_LIMIT_G, executor: Executor | None = None, progress=None,
                   **run_kw) -> SurfaceLimit:
     """Allowable freeplay of ``element`` alone (others without freeplay), minimum over ``points``.
 
@@ -244,7 +276,7 @@ def surface_limit(model: ModalModel, element: str, points: list[FlightPoint], fr
     """
     model.element(element)
     return surface_limits(model, {element: (element,)}, points, freeplay_rad, disturbance, duration_s, limit_g,
-                          workers, progress, **run_kw)[element]
+                          executor, progress, **run_kw)[element]
 
 
 def _group_disturbance(disturbance: Disturbance | None, element: str) -> Disturbance | None:
@@ -255,9 +287,9 @@ def _group_disturbance(disturbance: Disturbance | None, element: str) -> Disturb
 
 def surface_limits(model: ModalModel, groups: dict, points: list[FlightPoint],
                    freeplay_rad: float = np.deg2rad(1.0), disturbance: Disturbance | None = None,
-                   duration_s: float = 5.0, limit_g: float = ACCELERATION_LIMIT_G, workers: int | None = 1,
-                   progress=None, **run_kw) -> dict:
-    """Allowable freeplay of several surfaces, each alone, all runs in one pool.
+                   duration_s: float = 5.0, limit_g: float = ACCELERATION_LIMIT_G, executor: Executor | None = None,
+                   progress=None, on_point: Callable | None = None, **run_kw) -> dict:
+    """Allowable freeplay of several surfaces, each alone; one task per flight point (all its surfaces).
 
     Parameters
     ----------
@@ -278,9 +310,11 @@ def surface_limits(model: ModalModel, groups: dict, points: list[FlightPoint],
         Simulated time per run [s].
     limit_g : float
         RMS acceleration criterion [g].
-    workers : int, optional
-        Local processes (:func:`run_many`); ``progress(done, total)`` counts
-        the runs of all groups together.
+    executor : concurrent.futures.Executor, optional
+        Where the tasks run (:func:`run_many`; default in this process);
+        ``progress(done, total)`` counts the runs of all groups together.
+    on_point : callable, optional
+        ``on_point(surface, PointResult)`` as each run arrives (in the calling thread).
 
     Returns
     -------
@@ -300,17 +334,19 @@ def surface_limits(model: ModalModel, groups: dict, points: list[FlightPoint],
         raise ValueError("points must contain at least one FlightPoint")
     if not (np.isfinite(freeplay_rad) and freeplay_rad > 0):
         raise ValueError(f"freeplay_rad must be > 0 rad for a limit run, got {freeplay_rad}")
-    tasks, owner = [], []
-    for name, els in groups.items():
-        fp = _freeplays(model, {e: freeplay_rad for e in els})
-        dist = _group_disturbance(disturbance, els[0])
-        for p in points:
-            tasks.append((model, els[0], p, fp, dist, duration_s, limit_g, run_kw))
-            owner.append(name)
-    res = run_many(_run_point, tasks, workers, progress)
+    runs = [(els[0], _freeplays(model, {e: freeplay_rad for e in els}), _group_disturbance(disturbance, els[0]))
+            for els in groups.values()]
+    names = list(groups)
+    tasks = [(model, p, runs, duration_s, limit_g, run_kw) for p in points]
+
+    def arrived(i, res):
+        if on_point:
+            for name, r in zip(names, res):
+                on_point(name, r)
+    res = run_many(_run_points, tasks, executor, progress, on_result=arrived, weight=lambda t: len(t[2]))
     out = {}
-    for name in groups:
-        mine = [r for r, o in zip(res, owner) if o == name]
+    for j, name in enumerate(names):
+        mine = [r[j] for r in res]
         lim = [r for r in mine if r.allowable_rad is not None]
         crit = min(lim, key=lambda r: r.allowable_rad) if lim else None
         out[name] = SurfaceLimit(element=name, allowable_rad=None if crit is None else crit.allowable_rad,
@@ -352,10 +388,31 @@ def combined_limit(model: ModalModel, limits: dict, point: FlightPoint, method: 
     surface names and each surface's elements share its freeplay (the
     tightest *surface* stays at its limit).  A ``hinge``/``pulse``
     disturbance without an element acts on the tightest surface's first
-    element.  See the module docstring for the two methods.
+    element.  See the module docstring for the two methods.  A configuration
+    is run once (the bisection's last bracket, which is the result, is not
+    run again): ``runs`` counts the runs made.
     """
     if method not in ("fixed-tightest", "uniform"):
         raise ValueError(f"method must be 'fixed-tightest' or 'uniform', got {method!r}")
+    lim, groups = _checked_limits(model, limits, groups)
+    search = _Search(model, lim, groups, disturbance, duration_s, limit_g, tol, run_kw)
+    first = search.evaluate(point, search.fixed(1.0))
+    if method == "uniform":
+        a = first[0]
+        s = 1.0 if a == 0 else limit_g / a
+        fp = {k: v * s for k, v in lim.items()}
+        a2 = search.evaluate(point, fp)[0]
+        return CombinedLimit("uniform", search.expand(fp), a2, point,
+                             note=f"all surfaces at {s:.4g} x their own limits", runs=2)
+    memo = {1.0: first}
+    while True:
+        done, path = _replay(memo, limit_g, tol, bool(search.others), 1)
+        if done is not None:
+            return search.result(point, done, len(memo))
+        memo[path[0]] = search.evaluate(point, search.fixed(path[0]))
+
+
+def _checked_limits(model, limits, groups):
     lim = {k: float(v) for k, v in limits.items() if v is not None and np.isfinite(v) and v > 0}
     if not lim:
         raise ValueError("limits must give a positive allowable freeplay for at least one surface")
@@ -363,68 +420,118 @@ def combined_limit(model: ModalModel, limits: dict, point: FlightPoint, method: 
     for els in groups.values():
         for e in els:
             model.element(e)
+    return lim, groups
 
-    def expand(fp):
-        return _freeplays(model, {e: v for k, v in fp.items() for e in groups[k]})
-    tight = min(lim, key=lim.get)
-    el = groups[tight][0]
-    disturbance = _group_disturbance(disturbance, el)
-    if method == "uniform":
-        a, _ = _combined_accel(model, point, expand(lim), disturbance, duration_s, el, run_kw)
-        s = 1.0 if a == 0 else limit_g / a
-        fp = {k: v * s for k, v in lim.items()}
-        a2, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, run_kw)
-        return CombinedLimit("uniform", expand(fp), a2, point, note=f"all surfaces at {s:.4g} x their own limits",
-                             runs=2)
-    others = [k for k in lim if k != tight]
-    runs = [1]                 # the final run below
 
-    def accel(f):
-        fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
-        runs[0] += 1
-        return _combined_accel(model, point, expand(fp), disturbance, duration_s, el, run_kw)[0]
-    a1 = accel(1.0)
-    if a1 <= limit_g or not others:
-        f = 1.0
-        note = "the surfaces at their own limits together still meet the criterion"
-    elif accel(1e-6) >= limit_g * (1 + tol):
+_FLOOR = 1e-6       #: smallest factor on the other surfaces of the fixed-tightest bisection
+
+
+def _fixed_search(limit_g: float, tol: float, has_others: bool):
+    """The fixed-tightest search as a generator: yields a factor f on the other surfaces' limits, receives
+    the RMS acceleration [g] with them at f (the tightest at its limit); returns (f, note, acceleration)."""
+    a1 = yield 1.0
+    if a1 <= limit_g or not has_others:
+        f, note = 1.0, "the surfaces at their own limits together still meet the criterion"
+    elif (yield _FLOOR) >= limit_g * (1 + tol):
         f = 0.0
         note = "the tightest surface at its limit alone exceeds the criterion when combined; others need no freeplay"
     else:
-        lo, hi = 1e-6, 1.0
+        lo, hi = _FLOOR, 1.0
         while hi - lo > tol * hi:
             mid = 0.5 * (lo + hi)
-            if accel(mid) > limit_g:
+            if (yield mid) > limit_g:
                 hi = mid
             else:
                 lo = mid
         f = lo
         note = f"others lowered to {f:.4g} x their own limits (bisection, tolerance {tol:g})"
-    fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
-    a, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, run_kw)
-    return CombinedLimit("fixed-tightest", expand(fp), a, point, note=note, runs=runs[0])
+    a = yield f
+    return f, note, a
 
 
-def _uniform_point(args):
-    model, limits, groups, point, disturbance, duration_s, limit_g, run_kw = args
-    tight = min(limits, key=limits.get)
-    el = groups[tight][0]
-    fp = _freeplays(model, {e: v for k, v in limits.items() for e in groups[k]})
-    a, st = _combined_accel(model, point, fp, _group_disturbance(disturbance, el), duration_s, el, run_kw)
-    return {"point": point, "acceleration_rms_g": a, "status": st.metrics.status,
-            "scale": (limit_g / a) if (a and st.metrics.is_lco) else None}
+def _replay(memo: dict, limit_g: float, tol: float, has_others: bool, depth: int) -> tuple:
+    """Replay :func:`_fixed_search` on the runs made so far (``memo``: factor → (a, status, is_lco)).
+
+    Returns ``((f, note, a), [])`` when the search is complete, else ``(None, path)``: the next ``depth``
+    factors it would run, the first certainly needed, the others *speculative* — on the guess that each
+    outcome not known yet repeats the search's last decision (a bisection that keeps lowering the others
+    runs ahead on as many workers as are free).  Evaluating speculative factors never changes the result:
+    the decisions are made on the runs of the factors the search asks for.
+    """
+    gen = _fixed_search(limit_g, tol, has_others)
+    path, exceeds = [], True
+    f = next(gen)
+    try:
+        while True:
+            if f in memo:
+                a = memo[f][0]
+                if f not in (1.0, _FLOOR):
+                    exceeds = a > limit_g
+            else:
+                path.append(f)
+                if len(path) >= depth:
+                    return None, path
+                # hypothetical outcome: the search goes on (the first two), else the last decision again
+                a = (2 * limit_g + 1 if f == 1.0 else 0.0 if f == _FLOOR else
+                     (float("inf") if exceeds else 0.0))
+            f = gen.send(a)
+    except StopIteration as stop:
+        return (None, path) if path else (stop.value, [])
 
 
-def _combined_task(args):
-    model, limits, groups, point, method, disturbance, duration_s, limit_g, tol, run_kw = args
-    return combined_limit(model, limits, point, method=method, disturbance=disturbance, duration_s=duration_s,
-                          limit_g=limit_g, tol=tol, groups=groups, **run_kw)
+class _Search:
+    """The configurations of the combined search (surfaces → freeplay [rad]) and their runs."""
+
+    def __init__(self, model, lim, groups, disturbance, duration_s, limit_g, tol, run_kw):
+        self.model, self.lim, self.groups, self.limit_g, self.tol = model, lim, groups, limit_g, tol
+        self.tight = min(lim, key=lim.get)
+        self.others = [k for k in lim if k != self.tight]
+        self.element = groups[self.tight][0]
+        self.disturbance = _group_disturbance(disturbance, self.element)
+        self.duration_s, self.run_kw = duration_s, run_kw
+
+    def fixed(self, f: float) -> dict:
+        """The tightest surface at its limit, the others at f × theirs."""
+        return {self.tight: self.lim[self.tight], **{k: f * self.lim[k] for k in self.others}}
+
+    def expand(self, fp: dict) -> dict:
+        return _freeplays(self.model, {e: v for k, v in fp.items() for e in self.groups[k]})
+
+    def task(self, point, fp):
+        return (self.model, point, self.expand(fp), self.disturbance, self.duration_s, self.element, self.run_kw)
+
+    def evaluate(self, point, fp) -> tuple:
+        return _combined_run(self.task(point, fp))
+
+    def result(self, point, done, runs) -> CombinedLimit:
+        f, note, a = done
+        return CombinedLimit("fixed-tightest", self.expand(self.fixed(f)), a, point, note=note, runs=runs)
+
+
+def _combined_run(args) -> tuple:
+    """(RMS acceleration [g] or 0, status, is_lco) of one combined configuration at one point (one task)."""
+    model, point, freeplay, disturbance, duration_s, element, run_kw = args
+    a, st = _combined_accel(model, point, freeplay, disturbance, duration_s, element, run_kw)
+    return a, st.metrics.status, st.metrics.is_lco
+
+
+class _Inline(Executor):
+    """Runs each task at submission, in the calling thread (the serial path of :func:`combined_limits`)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        fut = Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except BaseException as exc:
+            fut.set_exception(exc)
+        return fut
 
 
 def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], groups: dict | None = None,
                     candidates: list[FlightPoint] | None = None, disturbance: Disturbance | None = None,
-                    duration_s: float = 5.0, limit_g: float = ACCELERATION_LIMIT_G, workers: int | None = 1,
-                    progress=None, tol: float = 1e-3, **run_kw) -> dict:
+                    duration_s: float = 5.0, limit_g: float = ACCELERATION_LIMIT_G,
+                    executor: Executor | None = None, progress=None, tol: float = 1e-3, slots: int = 2,
+                    **run_kw) -> dict:
     """Combined limits over flight points, with the critical point of each method.
 
     * ``"uniform"``: one run per point with every surface at its own limit;
@@ -435,6 +542,13 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
       e.g. the surfaces' own critical points); the critical point is the one
       where the other surfaces must be lowered most (ties: the larger
       acceleration).
+
+    Scheduling (the results are those of the sequential definition, run by
+    run): every run is one task, at most ``slots`` in flight on ``executor``,
+    chosen in this order — the next run of a bisection (the bisections at
+    ``candidates`` start at once: their first run is the uniform run at that
+    point), the uniform runs, then *speculative* bisection runs on free slots
+    (:func:`_replay`).  No configuration is run twice.
 
     Parameters
     ----------
@@ -448,49 +562,151 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
         Surface name → element names (see :func:`combined_limit`).
     candidates : list of FlightPoint, optional
         Extra points of the fixed-tightest search.
-    disturbance, duration_s, limit_g, workers, progress, run_kw
-        As in :func:`surface_limits`.
+    disturbance, duration_s, limit_g, executor, progress, run_kw
+        As in :func:`surface_limits` (``progress`` counts the uniform runs and the searches).
     tol : float
         Relative tolerance of the fixed-tightest bisection (:func:`combined_limit`).
+    slots : int
+        Runs kept in flight on ``executor`` (its workers; 1 without an executor).
 
     Returns
     -------
     dict
         ``{"uniform": CombinedLimit, "fixed-tightest": CombinedLimit,
-        "uniform_points": [{"point", "acceleration_rms_g", "status", "scale"}], "runs": int}``
-        (``runs``: all time-domain runs of the search).
+        "uniform_points": [{"point", "acceleration_rms_g", "status", "scale"}], "runs": int,
+        "speculative_unused": int}`` (``runs``: every time-domain run made, speculative ones included;
+        ``speculative_unused``: those the searches did not need).
     """
-    lim = {k: float(v) for k, v in limits.items() if v is not None and np.isfinite(v) and v > 0}
-    if not lim:
-        raise ValueError("limits must give a positive allowable freeplay for at least one surface")
+    lim, groups = _checked_limits(model, limits, groups)
     if not points:
         raise ValueError("points must contain at least one FlightPoint")
-    groups = {k: (k,) for k in lim} if groups is None else {k: tuple(groups[k]) for k in lim}
-    total = len(points) + len(candidates or []) + 1
+    search = _Search(model, lim, groups, disturbance, duration_s, limit_g, tol, run_kw)
+    has_others = bool(search.others)
+    slots = 1 if executor is None else max(1, int(slots))
+    ex = _Inline() if executor is None else executor
+    memo: dict = {}                        # point -> {factor: (a, status, is_lco)}
+    chains: list = []                      # points of the fixed-tightest searches (in order)
+    for c in candidates or []:
+        if c not in chains:
+            chains.append(c)
+    results: dict = {}                     # point -> (f, note, a) of a finished search
+    todo = [p for p in points if p not in chains]
+    flying: dict = {}                      # future -> (point, factor or "scaled")
+    state = {"crit": None, "scaled": None, "runs": 0}
+    total = len(points) + len(chains) + 2
 
-    def prog_uniform(i, n):
-        if progress:
-            progress(i, total)
-    rows = run_many(_uniform_point, [(model, lim, groups, p, disturbance, duration_s, limit_g, run_kw)
-                                     for p in points], workers, prog_uniform)
-    scaled = [r for r in rows if r["scale"] is not None]
-    crit = min(scaled, key=lambda r: r["scale"])["point"] if scaled else points[0]
-    uni = combined_limit(model, lim, crit, "uniform", disturbance, duration_s, limit_g, groups=groups, **run_kw)
-    cands = [crit] + [c for c in (candidates or []) if c != crit]
+    def busy(p, f):
+        return any(v == (p, f) for v in flying.values())
 
-    def prog_fixed(i, n):
+    def report():
         if progress:
-            progress(len(points) + i, len(points) + n)
-    fixed = run_many(_combined_task, [(model, lim, groups, c, "fixed-tightest", disturbance, duration_s, limit_g,
-                                       tol, run_kw) for c in cands], workers, prog_fixed)
-    tight = min(lim, key=lim.get)
-    others = [k for k in lim if k != tight]
+            n = sum(1.0 in memo.get(p, {}) for p in points) + len(results) + (state["scaled"] is not None)
+            progress(min(n, total), total)
+
+    def next_task():
+        # 1. the next run each unfinished search needs
+        for c in chains:
+            if c in results:
+                continue
+            done, path = _replay(memo.setdefault(c, {}), limit_g, tol, has_others, 1)
+            if done is not None:
+                results[c] = done
+                continue
+            if not busy(c, path[0]):
+                return c, path[0]
+        # 2. the uniform factor at the critical point
+        if state["crit"] is not None and state["scaled"] is None and not busy(state["crit"], "scaled"):
+            return state["crit"], "scaled"
+        # 3. the uniform runs
+        while todo:
+            p = todo.pop(0)
+            if 1.0 not in memo.get(p, {}) and not busy(p, 1.0):
+                return p, 1.0
+        # 4. speculative runs of the searches, on free slots
+        for depth in range(2, 2 + slots):
+            for c in chains:
+                if c in results:
+                    continue
+                for f in _replay(memo[c], limit_g, tol, has_others, depth)[1]:
+                    if f not in memo[c] and not busy(c, f):
+                        return c, f
+        return None
+
+    def submit(p, f):
+        fp = search.fixed(f) if f != "scaled" else {k: v * state["s"] for k, v in lim.items()}
+        flying[ex.submit(_combined_run, search.task(p, fp))] = (p, f)
+
+    try:
+        while True:
+            while len(flying) < slots:
+                t = next_task()
+                if t is None:
+                    break
+                submit(*t)
+            if not flying:
+                if state["crit"] is None:
+                    raise RuntimeError("combined_limits: uniform runs missing")   # not reachable
+                break
+            fin, _ = wait(list(flying), return_when=FIRST_COMPLETED)
+            for fut in fin:
+                p, f = flying.pop(fut)
+                out = fut.result()
+                state["runs"] += 1
+                if f == "scaled":
+                    state["scaled"] = out
+                else:
+                    memo.setdefault(p, {})[f] = out
+            if state["crit"] is None and all(1.0 in memo.get(p, {}) for p in points):
+                rows = [_uniform_row(p, memo[p][1.0], limit_g) for p in points]
+                scaled = [r for r in rows if r["scale"] is not None]
+                crit = state["crit"] = min(scaled, key=lambda r: r["scale"])["point"] if scaled else points[0]
+                a = memo[crit][1.0][0]
+                state["s"] = 1.0 if a == 0 else limit_g / a
+                if crit not in chains:
+                    chains.append(crit)
+            report()
+            if state["crit"] is not None and state["scaled"] is not None and all(c in results for c in chains):
+                break
+    finally:
+        for fut in flying:
+            fut.cancel()
+    crit = state["crit"]
+    s = state["s"]
+    fp = {k: v * s for k, v in lim.items()}
+    uni = CombinedLimit("uniform", search.expand(fp), state["scaled"][0], crit,
+                        note=f"all surfaces at {s:.4g} x their own limits", runs=2)
+    used = {c: _used(memo[c], limit_g, tol, has_others) for c in chains}
+    fixed = [search.result(c, results[c], len(used[c])) for c in [crit] + [
+        c for c in (candidates or []) if c != crit]]
 
     def key(c):
-        f = sum(c.freeplay_rad[groups[k][0]] / lim[k] for k in others)
+        f = sum(c.freeplay_rad[groups[k][0]] / lim[k] for k in search.others)
         return (round(f, 9), -(c.acceleration_rms_g or 0.0))
-    return {"uniform": uni, "fixed-tightest": min(fixed, key=key), "uniform_points": rows,
-            "runs": len(points) + uni.runs + sum(c.runs for c in fixed)}
+    unused = sum(len(memo[c]) - len(used[c]) for c in chains)
+    if progress:
+        progress(total, total)
+    return {"uniform": uni, "fixed-tightest": min(fixed, key=key),
+            "uniform_points": [_uniform_row(p, memo[p][1.0], limit_g) for p in points],
+            "runs": state["runs"], "speculative_unused": unused}
+
+
+def _used(memo: dict, limit_g: float, tol: float, has_others: bool) -> set:
+    """The factors a finished search asked for (its runs, speculative ones it did not need left out)."""
+    asked = set()
+    gen = _fixed_search(limit_g, tol, has_others)
+    f = next(gen)
+    try:
+        while True:
+            asked.add(f)
+            f = gen.send(memo[f][0])
+    except StopIteration:
+        return asked
+
+
+def _uniform_row(point, first, limit_g) -> dict:
+    a, status, is_lco = first
+    return {"point": point, "acceleration_rms_g": a, "status": status,
+            "scale": (limit_g / a) if (a and is_lco) else None}
 
 
 def initial_condition_table(model: ModalModel, point: FlightPoint, disturbances: list[Disturbance],

@@ -493,9 +493,9 @@ def point_fields(p) -> dict:
             "speed_m_s": p.speed_m_s, "density_kg_m3": p.density_kg_m3, "gaf_mach": p.mach, "label": p.label}
 
 
-def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, workers, combined=True,
+def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, executor=None, combined=True,
                  progress=None, combined_tol: float = 1e-3, candidates: str = "critical", dt_s: float = 1e-3,
-                 hinge_moment_limit_nm: float | None = None) -> dict:
+                 hinge_moment_limit_nm: float | None = None, on_row=None) -> dict:
     """The allowable-freeplay table (``freeplay limits``, the app's view, the benchmark and the docs).
 
     Parameters
@@ -510,8 +510,9 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
         ``disturbance_for(freeplay_rad)`` → Disturbance (element ``None``: the surface's first element).
     duration_s : float
         Simulated time per run [s].
-    workers : int
-        Local processes.
+    executor : concurrent.futures.Executor, optional
+        Where the runs go (the Dask executor of :func:`freeplay_app.core.engine.executor`); default: this
+        process, one run after the other.
     combined : bool
         Also the combined limits (:func:`solver.limits.combined_limits`), searched over the same points.
     progress : callable, optional
@@ -525,6 +526,11 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     hinge_moment_limit_nm : float, optional
         Limit hinge moment [N·m]: each surface row also gets the allowable freeplay by the 10 % criterion
         at its critical point.
+    on_row : callable, optional
+        ``on_row(event)`` in the calling thread as results arrive: ``{"kind": "point", "surface", "done",
+        "total", "allowable_freeplay_deg", "critical": point fields}`` (the surface's running minimum over
+        the points done so far), then ``{"kind": "surface", "row": surface row}`` per surface and
+        ``{"kind": "combined", "combined": {...}}`` at the end.
 
     Returns
     -------
@@ -536,8 +542,21 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     if progress is not None and hasattr(progress, "phase"):
         progress.phase = "surfaces alone"
     run_kw = {"dt_s": dt_s} if dt_s != 1e-3 else {}
+    seen = {s: [] for s in groups}
+
+    def on_point(name, r):
+        if on_row is None:
+            return
+        seen[name].append(r)
+        ok = [x for x in seen[name] if x.allowable_rad is not None]
+        best = min(ok, key=lambda x: x.allowable_rad) if ok else None
+        on_row({"kind": "point", "surface": name, "done": len(seen[name]), "total": len(points),
+                "allowable_freeplay_deg": None if best is None else math.degrees(best.allowable_rad),
+                "critical": point_fields(None if best is None else best.point),
+                "seat_accel_rms_g": None if best is None else best.acceleration_rms_g,
+                "frequency_hz": None if best is None else best.frequency_hz})
     lims = surface_limits(model, groups, points, freeplay_rad=freeplay_rad, disturbance=disturbance_for(freeplay_rad),
-                          duration_s=duration_s, workers=workers, progress=progress, **run_kw)
+                          duration_s=duration_s, executor=executor, progress=progress, on_point=on_point, **run_kw)
     runs = len(groups) * len(points)
     rows = []
     cutoff = model.meta.get("cutoff_hz")
@@ -567,6 +586,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
             row.update(_hinge_moment_row(model, groups[name], c, freeplay_rad, disturbance_for, duration_s,
                                          hinge_moment_limit_nm, run_kw))
         rows.append(row)
+        if on_row is not None:
+            on_row({"kind": "surface", "row": row})
     doc = {"surfaces": rows, "combined": None, "runs": runs}
     with_lco = {k: v.allowable_rad for k, v in lims.items() if v.allowable_rad is not None}
     if combined and with_lco:
@@ -577,8 +598,9 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
             raise ValueError(f"candidates must be 'critical' or 'uniform', got {candidates!r}")
         cands = [lims[k].critical.point for k in with_lco] if candidates == "critical" else []
         res = combined_limits(model, with_lco, points, groups=groups, candidates=cands,
-                              disturbance=disturbance_for(with_lco[tight]), duration_s=duration_s, workers=workers,
-                              progress=progress, tol=combined_tol, **run_kw)
+                              disturbance=disturbance_for(with_lco[tight]), duration_s=duration_s,
+                              executor=executor, progress=progress, tol=combined_tol,
+                              slots=getattr(executor, "n_workers", None) or 2, **run_kw)
         doc["combined"] = {}
         for meth in ("fixed-tightest", "uniform"):
             c = res[meth]
@@ -593,6 +615,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
                                 "seat_accel_rms_g": r["acceleration_rms_g"], "scale": r["scale"]}
                                for r in res["uniform_points"]]}
         doc["runs"] += res["runs"]
+        if on_row is not None:
+            on_row({"kind": "combined", "combined": doc["combined"]})
     return doc
 
 
@@ -617,11 +641,17 @@ def _hinge_moment_row(model, elements, critical, freeplay_rad, disturbance_for, 
 
 def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid", altitude_step_ft: float = 500.0,
            combined: bool = False, workers: int = 1, progress=None, flags: Mapping | None = None,
-           registry=None) -> dict:
+           registry=None, scheduler: str | None = None, executor=None, on_row=None) -> dict:
     """Allowable freeplay per surface (and combined) of ``case``'s model over flight points.
 
     ``case`` gives the model, element kind, freeplay of the limit runs (one angle, the result scales
     with it), the disturbance, duration, output step and the hinge-moment limit.
+
+    Where the runs go: ``executor`` (any :class:`concurrent.futures.Executor`, e.g. the app's
+    cluster); else the Dask cluster of :func:`freeplay_app.core.engine.executor` — the scheduler at
+    ``scheduler`` (``tcp://host:port``) or a LocalCluster of ``workers`` processes, started for this
+    call; ``workers=1`` without a scheduler runs in this process (no cluster).  ``on_row``: see
+    :func:`limits_table`.
     """
     f = dict(flags or {})
     m = load(case.model, case.element_kind, registry)
@@ -648,9 +678,23 @@ def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid"
 
     disturbance_for(d0)                  # the disturbance's rules, before the first run
     tic = time.perf_counter()
-    doc = limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, workers, combined=combined,
-                       progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm)
-    doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers,
+
+    def table(ex):
+        return limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, ex, combined=combined,
+                            progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm,
+                            on_row=on_row)
+    if executor is not None or (workers == 1 and scheduler is None):
+        doc = table(executor)
+        where = "executor" if executor is not None else "serial"
+    else:
+        from .engine import executor as dask_executor
+        from .shared_models import sharing_models
+        with dask_executor(scheduler=scheduler, workers=workers) as ex:
+            with sharing_models(ex) as shared:
+                workers = shared.n_workers or workers
+                doc = table(shared)
+        where = scheduler or "local-cluster"
+    doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers, "engine": where,
            "time_s": time.perf_counter() - tic, **doc}
     if not combined:
         doc.pop("combined")

@@ -69,6 +69,7 @@ from ..statespace import StateSpace
 from .general import RkRun
 from .piecewise_affine import MAX_CONDITION, NotDiagonalizableError, diagonalize
 from .regions import check_concentrated, preload_force
+from . import shared
 
 __all__ = ["EdgeSearchError", "integrate_exponential", "ExponentialRun", "NotDiagonalizableError", "MAX_CONDITION",
            "DEFAULT_MAX_STEP", "DEFAULT_NODES", "phi_functions", "lobatto_nodes"]
@@ -1072,7 +1073,9 @@ def integrate_exponential(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formula
             for j in range(m):
                 if rho[j]:
                     a[:, :n] -= rho[j] * (b_f @ gk_nl[j])
-            refs.append(_Reference(a, rows_nl, rows_s, rows, b_dir, f, n, h_std, c, lmat))
+            # the runs of a flight point with the same stiffness configuration share it (.shared)
+            parts = (a, rows_nl, rows_s, rows, b_dir, f, int(n), float(h_std), c, lmat)
+            refs.append(shared.lookup("exponential", parts, lambda: _Reference(*parts)))
             ref_of[rho] = len(refs) - 1
         return ref_of[rho]
 

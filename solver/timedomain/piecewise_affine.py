@@ -42,6 +42,7 @@ import numpy as np
 from ..freeplay import freeplay_band
 from ..statespace import StateSpace
 from . import exact_loop
+from . import shared
 from .regions import check_concentrated, region_system
 
 __all__ = ["propagate_exact", "diagonalize", "NotDiagonalizableError", "ExactRun", "MAX_CONDITION"]
@@ -297,7 +298,8 @@ def propagate_exact(ss: StateSpace, x0: np.ndarray, t: np.ndarray, formulation: 
         engaged = tuple(r != 0 for r in region)
         dec = decs.get(engaged)
         if dec is None or not np.array_equal(dec.a, a):
-            dec = decs[engaged] = _Decomposition(a)
+            # the runs of a flight point with the same engaged elements share it (.shared)
+            dec = decs[engaged] = shared.lookup("exact", (a,), lambda: _Decomposition(a))
         sides = [region[i] for i in active]
         slot = tables.add(dec, f, ha, sides, lo_a, hi_a, bound_a, dt)
         slot_of[_code(sides)] = slot

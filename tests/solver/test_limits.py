@@ -1,3 +1,5 @@
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 from scipy.linalg import block_diag
@@ -40,9 +42,10 @@ def test_single_surface_limit_matches_the_single_airfoil():
     assert lim.critical.point == P
 
 
-def test_limit_is_the_minimum_over_points_and_runs_in_processes():
+def test_limit_is_the_minimum_over_points_and_runs_on_an_executor():
     pts = [FlightPoint(v, 1.225, 0.0, f"V {v}") for v in (12.0, 17.447, 21.0)]
-    lim = surface_limit(models.build("airfoil"), "flap", pts, disturbance=D, workers=2)
+    with ThreadPoolExecutor(2) as ex:          # any concurrent.futures executor
+        lim = surface_limit(models.build("airfoil"), "flap", pts, disturbance=D, executor=ex)
     allow = [p.allowable_rad for p in lim.points]
     assert lim.allowable_rad == min(allow) and lim.critical.allowable_rad == min(allow)
 
@@ -122,7 +125,7 @@ def test_unresolved_point_is_flagged_not_silently_dropped():
     from solver.limits import FlightPoint, surface_limit
     m = models.build_cached("airfoil")
     pts = [FlightPoint(17.447, 1.225, 0.0, "ok"), FlightPoint(1e6, 1.225, 0.0, "overflow")]
-    lim = surface_limit(m, "flap", pts, freeplay_rad=np.deg2rad(1.0), duration_s=2.0, workers=1,
+    lim = surface_limit(m, "flap", pts, freeplay_rad=np.deg2rad(1.0), duration_s=2.0,
                         disturbance=Disturbance("modal", 0.01 * 1.0 / 2.12))
     assert [p.status for p in lim.points][1] == "unresolved"
     assert lim.allowable_rad is not None and lim.critical.point.label == "ok"

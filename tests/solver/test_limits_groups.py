@@ -1,4 +1,6 @@
 """surface_limits (several surfaces, element groups, one pool) and combined_limits (critical point search)."""
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pytest
 
@@ -13,7 +15,8 @@ BOTH = Disturbance("modal", 0.01, mode=(0, 3))            # both plunges
 def test_surface_limits_equals_surface_limit_per_surface():
     m = two_airfoils()
     pts = [P, FlightPoint(12.0, 1.225, 0.0, "V 12")]
-    many = surface_limits(m, {"a": ("a",), "b": ("b",)}, pts, disturbance=BOTH, workers=2)
+    with ThreadPoolExecutor(2) as ex:
+        many = surface_limits(m, {"a": ("a",), "b": ("b",)}, pts, disturbance=BOTH, executor=ex)
     for k in "ab":
         one = surface_limit(m, k, pts, disturbance=BOTH)
         assert many[k].allowable_rad == one.allowable_rad
@@ -43,8 +46,9 @@ def test_combined_limits_search_finds_the_critical_point():
     pts = [FlightPoint(12.0, 1.225, 0.0, "V 12"), P]
     la = surface_limit(m, "a", pts, disturbance=BOTH)
     lb = surface_limit(m, "b", pts, disturbance=BOTH)
-    res = combined_limits(m, {"a": la.allowable_rad, "b": lb.allowable_rad}, pts, disturbance=BOTH,
-                          candidates=[la.critical.point], workers=2)
+    with ThreadPoolExecutor(2) as ex:
+        res = combined_limits(m, {"a": la.allowable_rad, "b": lb.allowable_rad}, pts, disturbance=BOTH,
+                              candidates=[la.critical.point], executor=ex)
     scales = [r["scale"] for r in res["uniform_points"]]
     assert len(scales) == 2 and all(s is not None for s in scales)
     crit = pts[int(np.argmin(scales))]
@@ -54,7 +58,8 @@ def test_combined_limits_search_finds_the_critical_point():
     assert uni.freeplay_rad == direct.freeplay_rad and uni.runs == 2
     ft = res["fixed-tightest"]
     assert ft.method == "fixed-tightest" and ft.runs >= 2
-    assert res["runs"] >= len(pts) + uni.runs + ft.runs
+    # no configuration runs twice: the searches' first runs are the uniform runs at their points
+    assert res["runs"] == len(pts) + (uni.runs - 1) + (ft.runs - 1) + res["speculative_unused"]
 
 
 def test_bad_groups():
