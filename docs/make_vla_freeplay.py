@@ -249,10 +249,18 @@ def main(argv=None) -> int:
     tick("zero-stiffness stability maps", t0)
 
     tables = {}
+    # the runs go to a local Dask cluster of --workers processes (1: this process)
+    import contextlib
+    stack = contextlib.ExitStack()
+    ex = None
+    if a.workers > 1:
+        from freeplay_app.core.engine import executor
+        from freeplay_app.core.shared_models import sharing_models
+        ex = stack.enter_context(sharing_models(stack.enter_context(executor(workers=a.workers))))
     t0 = time.perf_counter()
     m = models.build_cached("vla-bush")
     tables["vla-bush"] = limits_table(m, table_surfaces(m), grid, math.radians(LIMIT_RUN_DEG),
-                                      lambda d0: Disturbance("hinge", 2.0 * d0), DURATION_S, a.workers, combined=True)
+                                      lambda d0: Disturbance("hinge", 2.0 * d0), DURATION_S, ex, combined=True)
     tables["vla-bush"]["n_points"] = len(grid)
     tables["vla-bush"]["points_note"] = f"{len(grid)} grid points"
     tick("limits table vla-bush", t0)
@@ -274,8 +282,9 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     m = models.build_cached("vla-actuator")
     tables["vla-actuator"] = limits_table(m, table_surfaces(m), apts, math.radians(LIMIT_RUN_DEG),
-                                          lambda d0: Disturbance("hinge", 2.0 * d0), DURATION_S, a.workers,
+                                          lambda d0: Disturbance("hinge", 2.0 * d0), DURATION_S, ex,
                                           combined=not a.quick)
+    stack.close()
     tables["vla-actuator"]["n_points"] = len(apts)
     tables["vla-actuator"]["points_note"] = note
     tick("limits table vla-actuator", t0)

@@ -9,8 +9,14 @@ limits (all surfaces at once, thesis 5.2.4/5.3.4).  The numbers come from
 :func:`freeplay_app.cli.limits_table` (:func:`solver.limits.surface_limits`,
 :func:`solver.limits.combined_limits`) on the grid of
 :func:`freeplay_app.cli.envelope_grid_points`, so the app's table is the
-CLI's.  The runs go one after the other on a background thread (the page
-stays responsive; *Cancel* stops after the current run).
+CLI's.  The runs go to the app's Dask cluster (:mod:`freeplay_app.core.app_cluster`:
+one LocalCluster per server process, started on the first table, closed at
+exit) — the engine of ``freeplay limits`` — driven from a background thread
+of the ``background`` lane of :mod:`freeplay_app.core.work` (the page stays
+responsive; *Cancel* stops handing out runs and cancels those not started).
+Rows fill in as the points arrive: each surface's running minimum over the
+points done so far (marked provisional), then its final row, then the
+combined rows.
 
 :class:`LimitsView` (a ``pn.viewable.Viewer``) shows the controls, a progress
 bar, the table and the CSV download.
@@ -85,11 +91,13 @@ class LimitsTable(param.Parameterized):
     running = param.Boolean(False, precedence=-1)
     error = param.String("", precedence=-1)
 
-    def __init__(self, registry=None, **params):
+    def __init__(self, registry=None, executor=None, **params):
         super().__init__(**params)
         self._registry = registry
+        self._executor = executor
         self._progress = (0.0, "")
         self._result = None
+        self._partial: list = []
         self._task: work.Task | None = None
 
     # ------------------------------------------------------------ compute
@@ -117,15 +125,30 @@ class LimitsTable(param.Parameterized):
         rows = []
         names = self.model_names()
         reg = self._registry or _models
+        ex = self._executor
+        if ex is None:
+            from .core.app_cluster import cluster_executor
+            ex = cluster_executor()
+        self._partial = []
         for i, name in enumerate(names):
             kind = core_case.load(name, registry=reg).elements[0].kind
             bar = _Progress(self, kind, i, len(names))
             case = Case(model=name, freeplay_deg=self.freeplay_deg, duration_s=self.duration_s)
-            doc = jobs.limits(case, altitude_step_ft=self.altitude_step_ft, combined=self.combined, workers=1,
-                              progress=bar, registry=reg)
+            live = _LiveRows(kind)
+            doc = jobs.limits(case, altitude_step_ft=self.altitude_step_ft, combined=self.combined,
+                              progress=bar, registry=reg, executor=ex,
+                              on_row=lambda ev, live=live: self._arrived(rows, live, ev))
             rows.extend(_rows(kind, doc))
+            self._partial = list(rows)
         self._result = rows
         return rows
+
+    def _arrived(self, done_rows: list, live: "_LiveRows", event: dict) -> None:
+        """A result of the running kind arrived: publish the rows so far (read by :meth:`poll`)."""
+        if self._task is not None:
+            self._task.check()
+        live.add(event)
+        self._partial = list(done_rows) + live.rows()
 
     def start(self) -> bool:
         """Start :meth:`compute` on a background thread (False if one is running)."""
@@ -165,6 +188,8 @@ class LimitsTable(param.Parameterized):
         alive = self._task is not None and not self._task.done
         res = self._result
         updates = {"progress": float(min(max(frac, 0.0), 1.0)), "status": text, "running": alive}
+        if alive and self._partial != self.rows:
+            updates["rows"] = list(self._partial)          # the rows so far (provisional ones marked)
         if not alive and res is None and self._task is not None and self._task.cancelled:
             res = "cancelled"                  # cancelled before it started
         if not alive and res is not None:
@@ -191,6 +216,29 @@ class LimitsTable(param.Parameterized):
     def csv(self) -> str:
         """The table as CSV (:func:`freeplay_app.export.limits_csv`)."""
         return export.limits_csv(self.rows)
+
+
+class _LiveRows:
+    """The rows of one element kind while its table runs: each surface's running minimum, then its row."""
+
+    def __init__(self, kind: str):
+        self.kind = kind
+        self.surfaces: dict = {}           # surface -> row (provisional or final)
+
+    def add(self, ev: dict) -> None:
+        if ev["kind"] == "point":
+            a = ev["allowable_freeplay_deg"]
+            self.surfaces[ev["surface"]] = {
+                "element_kind": self.kind, "surface": ev["surface"], "elements": "",
+                "allowable_freeplay_deg": a, **_fmt_point(ev["critical"]),
+                "seat_accel_rms_g": ev["seat_accel_rms_g"], "frequency_hz": ev["frequency_hz"],
+                "note": f"provisional: {ev['done']} of {ev['total']} points done"
+                        + ("" if a is not None else ", no LCO yet")}
+        elif ev["kind"] == "surface":
+            self.surfaces[ev["row"]["surface"]] = _rows(self.kind, {"surfaces": [ev["row"]]})[0]
+
+    def rows(self) -> list:
+        return list(self.surfaces.values())
 
 
 def _fmt_point(p: dict) -> dict:
@@ -319,8 +367,9 @@ class LimitsView(pn.viewable.Viewer):
         self.b_run.disabled = t.running
         self.b_cancel.disabled = not t.running
         self.download.disabled = not t.rows
-        if self.grid.value is None or len(self.grid.value) != len(t.rows) or done:
-            self.grid.value = self._frame(t.rows)
+        frame = self._frame(t.rows)
+        if self.grid.value is None or done or not frame.equals(self.grid.value):
+            self.grid.value = frame
 
     def __panel__(self):
         intro = pn.pane.Markdown(

@@ -351,8 +351,13 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
         first = {s: el[SURFACE_ELEMENTS[s][0]] for s in surf}
         mg, at = envelope_min_margin(m, {}, corners)
         rot = rotation_frequency_hz(m, {}, ["elevator"])
-        a_def = surface_limit(m, "elevator", [default_pt], d0, dist, workers=1)
-        a_env = surface_limit(m, "elevator", grid + [default_pt], d0, dist, workers=workers)
+        a_def = surface_limit(m, "elevator", [default_pt], d0, dist)
+        if workers > 1:
+            from concurrent.futures import ProcessPoolExecutor
+            with ProcessPoolExecutor(workers) as ex:       # any executor (this report script only)
+                a_env = surface_limit(m, "elevator", grid + [default_pt], d0, dist, executor=ex)
+        else:
+            a_env = surface_limit(m, "elevator", grid + [default_pt], d0, dist)
 
         def deg(lim):
             return "no LCO" if lim.allowable_rad is None else f"±{math.degrees(lim.allowable_rad):.3f}°"

@@ -217,7 +217,7 @@ def test_allowable_freeplay_table_in_the_background_is_the_cli_table():
     assert not t.running and not t.error and t.status.startswith("done")
     m = models.build_cached("vla-bush")
     pts = envelope_grid_points(m, 15000.0)
-    ref = limits_table(m, table_surfaces(m), pts, np.deg2rad(0.5), lambda d0: Disturbance("hinge", 2 * d0), 2.0, 1,
+    ref = limits_table(m, table_surfaces(m), pts, np.deg2rad(0.5), lambda d0: Disturbance("hinge", 2 * d0), 2.0, None,
                        combined=False)
     assert [r["surface"] for r in t.rows] == [r["surface"] for r in ref["surfaces"]] == ["aileron", "elevator",
                                                                                         "rudder"]
