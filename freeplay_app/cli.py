@@ -17,6 +17,7 @@ runs at the matched point (checked against the envelope); ``--surface all
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -347,13 +348,27 @@ class ProgressBar:
             self._bar = None
 
 
+@contextlib.contextmanager
+def _limits_engine(args):
+    """The Dask executor of ``freeplay limits`` (--scheduler, or a LocalCluster of --workers; 1: this process)."""
+    if args.scheduler is None and args.workers == 1:
+        yield None
+        return
+    from .core.shared_models import cluster
+    with cluster(scheduler=args.scheduler, workers=args.workers) as ex:      # started at the first run
+        yield ex
+
+
 def cmd_limits(args):
     surfaces = None if not args.surfaces else [x.strip() for x in args.surfaces.split(",")]
     bar = ProgressBar()
     try:
-        doc = jobs.limits(_case(args), surfaces=surfaces, speeds=args.speeds, at=args.at, points=args.points,
-                          altitude_step_ft=args.altitude_step_ft, combined=args.combined, workers=args.workers,
-                          progress=bar, flags=FLAGS, scheduler=args.scheduler)
+        with _limits_engine(args) as ex:
+            doc = jobs.limits(_case(args), surfaces=surfaces, speeds=args.speeds, at=args.at, points=args.points,
+                              altitude_step_ft=args.altitude_step_ft, combined=args.combined, workers=args.workers,
+                              progress=bar, flags=FLAGS, executor=ex)
+        if ex is not None:
+            doc["engine"] = args.scheduler or "local-cluster"
     finally:
         bar.close()
 

@@ -34,14 +34,9 @@ def cluster_executor(workers: int | None = None):
     """
     with _LOCK:
         if _STATE["executor"] is None:
-            from .engine import executor
-            from .shared_models import sharing_models
+            from .shared_models import cluster
             stack = contextlib.ExitStack()
-            try:
-                ex = stack.enter_context(sharing_models(stack.enter_context(executor(workers=workers))))
-            except BaseException:
-                stack.close()
-                raise
+            ex = stack.enter_context(cluster(workers=workers))        # started at its first task
             _STATE.update(stack=stack, executor=ex)
             atexit.register(close)
         return _STATE["executor"]

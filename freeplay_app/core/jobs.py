@@ -641,17 +641,17 @@ def _hinge_moment_row(model, elements, critical, freeplay_rad, disturbance_for, 
 
 def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid", altitude_step_ft: float = 500.0,
            combined: bool = False, workers: int = 1, progress=None, flags: Mapping | None = None,
-           registry=None, scheduler: str | None = None, executor=None, on_row=None) -> dict:
+           registry=None, executor=None, on_row=None) -> dict:
     """Allowable freeplay per surface (and combined) of ``case``'s model over flight points.
 
     ``case`` gives the model, element kind, freeplay of the limit runs (one angle, the result scales
     with it), the disturbance, duration, output step and the hinge-moment limit.
 
-    Where the runs go: ``executor`` (any :class:`concurrent.futures.Executor`, e.g. the app's
-    cluster); else the Dask cluster of :func:`freeplay_app.core.engine.executor` — the scheduler at
-    ``scheduler`` (``tcp://host:port``) or a LocalCluster of ``workers`` processes, started for this
-    call; ``workers=1`` without a scheduler runs in this process (no cluster).  ``on_row``: see
-    :func:`limits_table`.
+    Where the runs go: ``executor`` — any :class:`concurrent.futures.Executor`, normally the Dask
+    executor of :func:`freeplay_app.core.engine.executor` wrapped by
+    :func:`~freeplay_app.core.shared_models.sharing_models` (``freeplay limits`` and the app's view);
+    default: this process.  ``workers`` (checked, recorded in the document) is the number of workers
+    behind it.  ``on_row``: see :func:`limits_table`.
     """
     f = dict(flags or {})
     m = load(case.model, case.element_kind, registry)
@@ -683,19 +683,10 @@ def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid"
         return limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, ex, combined=combined,
                             progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm,
                             on_row=on_row)
-    if executor is not None or (workers == 1 and scheduler is None):
-        doc = table(executor)
-        where = "executor" if executor is not None else "serial"
-    else:
-        from .engine import executor as dask_executor
-        from .shared_models import sharing_models
-        with dask_executor(scheduler=scheduler, workers=workers) as ex:
-            with sharing_models(ex) as shared:
-                workers = shared.n_workers or workers
-                doc = table(shared)
-        where = scheduler or "local-cluster"
-    doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers, "engine": where,
-           "time_s": time.perf_counter() - tic, **doc}
+    doc = table(executor)
+    workers = getattr(executor, "n_workers", None) or workers
+    doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers,
+           "engine": "serial" if executor is None else "executor", "time_s": time.perf_counter() - tic, **doc}
     if not combined:
         doc.pop("combined")
         doc.pop("combined_search", None)

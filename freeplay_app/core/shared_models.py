@@ -17,7 +17,7 @@ import contextlib
 import threading
 from concurrent.futures import Executor
 
-__all__ = ["ModelSharingExecutor", "sharing_models"]
+__all__ = ["ModelSharingExecutor", "sharing_models", "cluster"]
 
 
 def _warm() -> None:
@@ -78,3 +78,45 @@ def sharing_models(executor: Executor):
         yield shared
     finally:
         shared.shutdown()
+
+
+class _LazyCluster(Executor):
+    """The executor of :func:`cluster`: starts the cluster at the first task (bad input fails before)."""
+
+    def __init__(self, scheduler, workers):
+        self.scheduler, self.workers = scheduler, workers
+        self._stack = contextlib.ExitStack()
+        self._ex = None
+        self._lock = threading.Lock()
+
+    def _started(self) -> ModelSharingExecutor:
+        with self._lock:
+            if self._ex is None:
+                from .engine import executor
+                self._ex = self._stack.enter_context(sharing_models(self._stack.enter_context(
+                    executor(scheduler=self.scheduler, workers=self.workers))))
+            return self._ex
+
+    @property
+    def n_workers(self):
+        return self._started().n_workers
+
+    def submit(self, fn, /, *args, **kwargs):
+        return self._started().submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        with self._lock:
+            self._ex = None
+        self._stack.close()
+
+
+@contextlib.contextmanager
+def cluster(scheduler: str | None = None, workers: int | None = None):
+    """A model-sharing executor on the Dask cluster of :func:`freeplay_app.core.engine.executor` (the
+    scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes), started at its first task
+    and closed on exit."""
+    ex = _LazyCluster(scheduler, workers)
+    try:
+        yield ex
+    finally:
+        ex.shutdown()
