@@ -1,16 +1,30 @@
-"""Time the whole-envelope allowable-freeplay table of the VLA (``freeplay limits --combined``).
+"""Allowable-freeplay runs on the Dask engine: points per second serial / 1 / 2 workers, the whole-envelope table.
 
-``python bench/limits_sweep.py [--model vla-bush] [--workers N] [--altitude-step-ft 500] [--no-baseline] [--json]``
+``python bench/limits_sweep.py [--model vla-actuator] [--workers 2] [--altitude-step-ft 500]
+[--throughput-points 24] [--no-table] [--no-baseline] [--json]``
 
-Runs :func:`freeplay_app.cli.limits_table` — every table surface (aileron,
-elevator, rudder) alone at every matched grid point inside the envelope, then
-the combined search (uniform over the grid, fixed-tightest bisection at the
-critical points) — with ``--workers`` local processes (default: the CPU
-count), then, as the baseline of the same run, the same table on one worker.
-Prints ``{"runs", "time_s", "workers", "baseline_time_s", "baseline_workers",
-"speedup", "ms_per_run"}`` with ``--json`` (goal of issue 6: about 300 runs
-in < 60 s on 2 cores).  The two tables must agree exactly (same runs, other
-processes): the script checks it and prints ``"tables_equal"``.
+1. **Throughput** (points per second): the surfaces-alone runs of the table
+   (every table surface at a flight point: one task) over
+   ``--throughput-points`` grid points spread over the envelope — in this
+   process (``serial``), on a LocalCluster of 1 worker and of ``--workers``
+   workers (:func:`freeplay_app.core.shared_models.cluster`, the engine of
+   ``freeplay limits``), each after a warm-up of one point per GAF Mach
+   (kernels, RFA fits).  ``per_point_overhead_ms`` = (1-worker time − serial
+   time) / points: what a task costs on the engine beyond its runs.
+2. **The whole-envelope table** (``freeplay limits --combined``: every surface
+   alone at every grid point, then the combined search) on the
+   ``--workers``-worker cluster, already started and warm; the cluster's
+   start is reported beside it.
+3. **Baseline** (same run): the same table by the previous implementation,
+   kept here only — a ``ProcessPoolExecutor`` of ``--workers`` processes per
+   phase, one task per run, the combined search phase after phase, each
+   bisection a task that reruns its first and last configuration.  The two
+   tables must agree exactly (``tables_equal``).
+4. **Projection** to 64 and 1,024 cores from the measured task cost and
+   overhead (the model is in ``docs/sweeps.md``, section "Scaling").
+
+The machine is shared: every figure carries the load average (1 min) read
+before and after it.
 """
 from __future__ import annotations
 
@@ -20,60 +34,282 @@ import math
 import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np  # noqa: E402
 
-def run_table(model, workers: int, altitude_step_ft: float, duration_s: float, freeplay_deg: float) -> tuple:
-    """(table dict, wall time [s]) of the whole-envelope table with ``workers`` processes."""
-    from freeplay_app.core.case import table_surfaces
-    from freeplay_app.core.jobs import envelope_grid_points, limits_table
+
+def _load() -> float:
+    return float(Path("/proc/loadavg").read_text().split()[0]) if Path("/proc/loadavg").exists() else float("nan")
+
+
+def _timed(fn):
+    la0, t0 = _load(), time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0, [la0, _load()]
+
+
+def _noop(i):
+    return i
+
+
+def _spread(pts: list, n: int) -> list:
+    if n >= len(pts):
+        return list(pts)
+    return [pts[int(i)] for i in np.linspace(0, len(pts) - 1, n).round().astype(int)]
+
+
+def _groups(m):
+    from freeplay_app.core.case import surface_elements, table_surfaces
+    return {s: surface_elements(m, s, "surfaces", allow_all=False) for s in table_surfaces(m)}
+
+
+def _alone(m, pts, executor, a):
+    from solver.limits import surface_limits
     from solver.timedomain import Disturbance
-    pts = envelope_grid_points(model, altitude_step_ft)
-    t0 = time.perf_counter()
-    doc = limits_table(model, table_surfaces(model), pts, math.radians(freeplay_deg),
-                       lambda d0: Disturbance("hinge", 2.0 * d0), duration_s, workers, combined=True)
-    return doc, time.perf_counter() - t0
+    d0 = math.radians(a.freeplay_deg)
+    return surface_limits(m, _groups(m), pts, freeplay_rad=d0, disturbance=Disturbance("hinge", 2.0 * d0),
+                          duration_s=a.duration, executor=executor)
+
+
+def _alone_key(lims) -> list:
+    return [(k, [(p.point.label, p.status, p.acceleration_rms_g) for p in v.points]) for k, v in lims.items()]
+
+
+def _table(m, pts, executor, a):
+    from freeplay_app.core.case import table_surfaces
+    from freeplay_app.core.jobs import limits_table
+    from solver.timedomain import Disturbance
+    return limits_table(m, table_surfaces(m), pts, math.radians(a.freeplay_deg),
+                        lambda d0: Disturbance("hinge", 2.0 * d0), a.duration, executor, combined=True)
 
 
 def _key(doc) -> list:
     rows = [(r["surface"], r["allowable_freeplay_deg"], r["label"]) for r in doc["surfaces"]]
     c = doc.get("combined") or {}
-    rows += [(k, tuple(sorted(v["freeplay_deg"].items())), v["label"]) for k, v in c.items()]
+    rows += [(k, tuple(sorted(v["freeplay_deg"].items())), v["label"]) for k, v in sorted(c.items())]
     return rows
+
+
+# ------------------------------------------------------------------ the previous implementation (baseline only)
+def _pool_map(fn, tasks, workers):
+    out = [None] * len(tasks)
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as ex:     # a new pool per phase, as before
+        futs = {ex.submit(fn, t): i for i, t in enumerate(tasks)}
+        for f in as_completed(futs):
+            out[futs[f]] = f.result()
+    return out
+
+
+def _old_combined_limit(args):
+    """The bisection as it was: one configuration after the other, its first and last run made again."""
+    from solver.limits import _combined_accel, _freeplays, _group_disturbance
+    model, lim, groups, point, disturbance, duration_s, limit_g, tol = args
+
+    def expand(fp):
+        return _freeplays(model, {e: v for k, v in fp.items() for e in groups[k]})
+    tight = min(lim, key=lim.get)
+    el = groups[tight][0]
+    disturbance = _group_disturbance(disturbance, el)
+    others = [k for k in lim if k != tight]
+
+    def accel(f):
+        fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
+        return _combined_accel(model, point, expand(fp), disturbance, duration_s, el, {})[0]
+    if accel(1.0) <= limit_g or not others:
+        f = 1.0
+    elif accel(1e-6) >= limit_g * (1 + tol):
+        f = 0.0
+    else:
+        lo, hi = 1e-6, 1.0
+        while hi - lo > tol * hi:
+            mid = 0.5 * (lo + hi)
+            if accel(mid) > limit_g:
+                hi = mid
+            else:
+                lo = mid
+        f = lo
+    fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
+    a, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, {})
+    return expand(fp), a
+
+
+def _old_uniform(args):
+    from solver.limits import _combined_accel, _freeplays, _group_disturbance
+    model, lim, groups, point, disturbance, duration_s, limit_g = args
+    tight = min(lim, key=lim.get)
+    el = groups[tight][0]
+    fp = _freeplays(model, {e: v for k, v in lim.items() for e in groups[k]})
+    a, st = _combined_accel(model, point, fp, _group_disturbance(disturbance, el), duration_s, el, {})
+    return (limit_g / a) if (a and st.metrics.is_lco) else None
+
+
+def _old_alone(args):
+    from solver.limits import _run_point
+    return _run_point(args)
+
+
+def _baseline_table(m, pts, a) -> list:
+    """The table's key numbers by the previous process-pool implementation."""
+    from solver.limits import _combined_accel, _freeplays, _group_disturbance
+    from solver.timedomain import Disturbance
+    groups = _groups(m)
+    d0 = math.radians(a.freeplay_deg)
+    limit_g = 0.12
+    tasks = []
+    for name, els in groups.items():
+        fp = _freeplays(m, {e: d0 for e in els})
+        dist = _group_disturbance(Disturbance("hinge", 2.0 * d0), els[0])
+        tasks += [(m, els[0], p, fp, dist, a.duration, limit_g, {}) for p in pts]
+    res = _pool_map(_old_alone, tasks, a.workers)
+    rows, lims, crits = [], {}, {}
+    for j, name in enumerate(groups):
+        mine = res[j * len(pts):(j + 1) * len(pts)]
+        ok = [r for r in mine if r.allowable_rad is not None]
+        c = min(ok, key=lambda r: r.allowable_rad) if ok else None
+        rows.append((name, None if c is None else math.degrees(c.allowable_rad), None if c is None else c.point.label))
+        if c is not None:
+            lims[name], crits[name] = c.allowable_rad, c.point
+    tight = min(lims, key=lims.get)
+    dist = Disturbance("hinge", 2.0 * lims[tight])
+    scales = _pool_map(_old_uniform, [(m, lims, groups, p, dist, a.duration, limit_g) for p in pts], a.workers)
+    ok = [(s, p) for s, p in zip(scales, pts) if s is not None]
+    crit = min(ok, key=lambda x: x[0])[1] if ok else pts[0]
+    # the uniform result at the critical point: two runs in this process, as before
+    el = groups[tight][0]
+    d = _group_disturbance(dist, el)
+    a1, _ = _combined_accel(m, crit, _freeplays(m, {e: v for k, v in lims.items() for e in groups[k]}), d,
+                            a.duration, el, {})
+    s = 1.0 if a1 == 0 else limit_g / a1
+    uni = {k: v * s for k, v in lims.items()}
+    _combined_accel(m, crit, _freeplays(m, {e: v for k, v in uni.items() for e in groups[k]}), d, a.duration, el, {})
+    cands = [crit] + [c for c in crits.values() if c != crit]
+    fixed = _pool_map(_old_combined_limit, [(m, lims, groups, c, dist, a.duration, limit_g, 1e-3) for c in cands],
+                      a.workers)
+    others = [k for k in lims if k != tight]
+
+    def key(x):
+        fp, acc = x[1]
+        return (round(sum(fp[groups[k][0]] / lims[k] for k in others), 9), -(acc or 0.0))
+    best_c, (best_fp, _) = min(zip(cands, fixed), key=key)
+    rows.append(("fixed-tightest", tuple(sorted((k, math.degrees(best_fp[groups[k][0]])) for k in lims)),
+                 best_c.label))
+    rows.append(("uniform", tuple(sorted((k, math.degrees(v)) for k, v in uni.items())), crit.label))
+    return rows
+
+
+# ------------------------------------------------------------------ projection
+def projection(t_point_s: float, overhead_s: float, scheduler_s: float, cores: int, table: dict | None) -> dict:
+    """Points per second and table time on ``cores`` workers (model of docs/sweeps.md, "Scaling").
+
+    Independent points: each worker does a point every t + o seconds, the one scheduler hands out a task
+    every c seconds at most: rate(P) = min(P / (t + o), 1 / c).  The table: its work W (CPU seconds of
+    all runs) spreads over P workers, its sequential part S (the longest bisection's runs, which
+    speculation shortens by at most log2(P + 1) on a search that keeps one direction, and not at all in
+    the worst case) does not: T(P) = S + (W − S) / P + n_tasks · c (Amdahl with the per-task cost).
+    """
+    rate = min(cores / (t_point_s + overhead_s), 1.0 / scheduler_s if scheduler_s > 0 else math.inf)
+    out = {"cores": cores, "points_per_s": rate}
+    if table:
+        w, s, n = table["work_s"], table["sequential_s"], table["tasks"]
+        out["table_s_worst"] = s + (w - s) / cores + n * scheduler_s
+        out["table_s_best"] = s / math.log2(cores + 1) + (w - s) / cores + n * scheduler_s
+    return out
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--model", default="vla-bush", choices=["vla-bush", "vla-actuator"])
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--model", default="vla-actuator", choices=["vla-bush", "vla-actuator"])
+    p.add_argument("--workers", type=int, default=2)
     p.add_argument("--altitude-step-ft", type=float, default=500.0)
+    p.add_argument("--throughput-points", type=int, default=24)
     p.add_argument("--duration", type=float, default=5.0, help="simulated time per run [s]")
     p.add_argument("--freeplay-deg", type=float, default=1.0)
-    p.add_argument("--no-baseline", action="store_true", help="skip the one-worker run")
+    p.add_argument("--no-table", action="store_true", help="skip the whole-envelope table (and the baseline)")
+    p.add_argument("--no-baseline", action="store_true", help="skip the process-pool baseline table")
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     if a.workers < 1:
         p.error(f"--workers must be >= 1, got {a.workers}")
+    if a.throughput_points < 1:
+        p.error(f"--throughput-points must be >= 1, got {a.throughput_points}")
     import models
+    from freeplay_app.core.jobs import envelope_grid_points
+    from freeplay_app.core.shared_models import cluster
     m = models.build(a.model)
-    doc, t = run_table(m, a.workers, a.altitude_step_ft, a.duration, a.freeplay_deg)
-    out = {"model": a.model, "runs": doc["runs"], "time_s": t, "workers": a.workers,
-           "ms_per_run": 1e3 * t * a.workers / doc["runs"], "duration_s": a.duration,
-           "n_points": len(doc["surfaces"][0]["points"])}
-    if not a.no_baseline:
-        base, tb = run_table(m, 1, a.altitude_step_ft, a.duration, a.freeplay_deg)
-        out.update(baseline_time_s=tb, baseline_workers=1, speedup=tb / t, tables_equal=_key(base) == _key(doc))
+    grid = envelope_grid_points(m, a.altitude_step_ft)
+    sub = _spread(grid, a.throughput_points)
+    warm = [next(q for q in grid if q.mach == mach) for mach in sorted({q.mach for q in grid})]
+    out = {"model": a.model, "workers": a.workers, "n_grid_points": len(grid), "throughput_points": len(sub),
+           "runs_per_point": len(_groups(m)), "duration_s": a.duration, "cpu_count": os.cpu_count()}
+
+    _alone(m, warm, None, a)                                     # kernels and RFA fits in this process
+    ser, t_ser, la = _timed(lambda: _alone(m, sub, None, a))
+    out.update(serial_time_s=t_ser, serial_points_per_s=len(sub) / t_ser, serial_load=la)
+
+    noop_s = {}
+
+    def on_cluster(n, with_table):
+        with cluster(workers=n) as ex:
+            _, t_start, la_start = _timed(lambda: ex.n_workers)            # start + warm kernels
+            _alone(m, warm, ex, a)                                          # RFA fits on the workers
+            res, t, la_run = _timed(lambda: _alone(m, sub, ex, a))
+            # the engine's own cost per task: a burst of empty tasks, all in flight at once
+            n_noop = 200
+            _, t_noop, _ = _timed(lambda: [f.result() for f in [ex.submit(_noop, i) for i in range(n_noop)]])
+            noop_s[n] = t_noop / n_noop
+            tab = None
+            if with_table:
+                tab = _timed(lambda: _table(m, grid, ex, a))
+        return res, t, la_run, t_start, la_start, tab
+
+    r1, t1, la1, ts1, las1, _ = on_cluster(1, False)
+    out.update(dask_1_worker_time_s=t1, dask_1_worker_points_per_s=len(sub) / t1, dask_1_worker_load=la1,
+               cluster_1_start_s=ts1, cluster_1_start_load=las1)
+    r2, t2, la2, ts2, las2, tab = on_cluster(a.workers, not a.no_table)
+    key = f"dask_{a.workers}_workers" if a.workers != 2 else "dask_2_workers"
+    out.update({f"{key}_time_s": t2, f"{key}_points_per_s": len(sub) / t2, f"{key}_load": la2,
+                f"cluster_{a.workers}_start_s": ts2, f"cluster_{a.workers}_start_load": las2,
+                f"speedup_{a.workers}_workers": t_ser / t2,
+                "throughput_tables_equal": _alone_key(ser) == _alone_key(r1) == _alone_key(r2)})
+    t_point = t_ser / len(sub)
+    overhead = max(t1 - t_ser, 0.0) / len(sub)
+    out["task_cost_s"] = t_point
+    out["per_point_overhead_ms"] = 1e3 * (t1 - t_ser) / len(sub)
+    table = None
+    if tab is not None:
+        doc, t_tab, la_tab = tab
+        out.update(table_runs=doc["runs"], table_time_s=t_tab, table_load=la_tab,
+                   table_speculative_unused=doc.get("combined_search", {}).get("speculative_unused"))
+        if not a.no_baseline:
+            base, t_base, la_base = _timed(lambda: _baseline_table(m, grid, a))
+            out.update(baseline_process_pool_time_s=t_base, baseline_load=la_base,
+                       table_speedup_vs_process_pool=t_base / t_tab, tables_equal=base == _key(doc))
+    # the scaling model (docs/sweeps.md): c = the engine's time per empty task with 1 worker (all in flight)
+    sched = noop_s[1]
+    out["engine_s_per_empty_task"] = {f"{k}_workers": v for k, v in noop_s.items()}
+    if tab is not None:
+        cpu_run = a.workers * t_tab / max(doc["runs"], 1)           # mean worker time per run
+        seq_runs = doc.get("combined_search", {}).get("longest_search_runs") or 0
+        table = {"work_s": a.workers * t_tab, "sequential_s": seq_runs * cpu_run, "tasks": doc["runs"]}
+        out["table_longest_search_runs"] = seq_runs
+    out["projection"] = [projection(t_point, overhead, sched, c, table) for c in (a.workers, 64, 1024)]
     if a.json:
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"{a.model}: {out['runs']} runs over {out['n_points']} points in {t:.1f} s on {a.workers} workers "
-              f"({out['ms_per_run']:.0f} ms per run per worker; goal < 60 s)")
-        if "baseline_time_s" in out:
-            print(f"  one worker: {out['baseline_time_s']:.1f} s; speed-up {out['speedup']:.2f}x; "
-                  f"tables equal: {out['tables_equal']}")
+        print(f"{a.model}: {len(sub)} points x {out['runs_per_point']} surfaces, load {la}")
+        print(f"  serial {out['serial_points_per_s']:.2f} points/s; 1 worker {out['dask_1_worker_points_per_s']:.2f}; "
+              f"{a.workers} workers {out[key + '_points_per_s']:.2f} (x{out[f'speedup_{a.workers}_workers']:.2f}); "
+              f"overhead {out['per_point_overhead_ms']:.0f} ms per point")
+        if tab is not None:
+            print(f"  whole table: {doc['runs']} runs in {out['table_time_s']:.1f} s on {a.workers} workers "
+                  f"(load {out['table_load']})" + (f"; process pool {out['baseline_process_pool_time_s']:.1f} s "
+                                                   f"(load {out['baseline_load']}), tables equal: "
+                                                   f"{out['tables_equal']}" if "tables_equal" in out else ""))
     return 0
 
 

@@ -575,7 +575,8 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
         ``{"uniform": CombinedLimit, "fixed-tightest": CombinedLimit,
         "uniform_points": [{"point", "acceleration_rms_g", "status", "scale"}], "runs": int,
         "speculative_unused": int}`` (``runs``: every time-domain run made, speculative ones included;
-        ``speculative_unused``: those the searches did not need).
+        ``speculative_unused``: those the searches did not need; ``longest_search_runs``: the runs of the
+        longest bisection, the table's sequential part).
     """
     lim, groups = _checked_limits(model, limits, groups)
     if not points:
@@ -687,7 +688,8 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
         progress(total, total)
     return {"uniform": uni, "fixed-tightest": min(fixed, key=key),
             "uniform_points": [_uniform_row(p, memo[p][1.0], limit_g) for p in points],
-            "runs": state["runs"], "speculative_unused": unused}
+            "runs": state["runs"], "speculative_unused": unused,
+            "longest_search_runs": max(len(u) for u in used.values())}
 
 
 def _used(memo: dict, limit_g: float, tol: float, has_others: bool) -> set:

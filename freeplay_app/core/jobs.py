@@ -600,7 +600,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
         res = combined_limits(model, with_lco, points, groups=groups, candidates=cands,
                               disturbance=disturbance_for(with_lco[tight]), duration_s=duration_s,
                               executor=executor, progress=progress, tol=combined_tol,
-                              slots=getattr(executor, "n_workers", None) or 2, **run_kw)
+                              # two runs in flight per worker: a worker never waits for the round trip
+                              slots=2 * (getattr(executor, "n_workers", None) or 1), **run_kw)
         doc["combined"] = {}
         for meth in ("fixed-tightest", "uniform"):
             c = res[meth]
@@ -611,6 +612,7 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
         doc["combined_search"] = {
             "surfaces_without_lco": [k for k in lims if k not in with_lco],
             "fixed_tightest_candidates": [p.label for p in cands],
+            "speculative_unused": res["speculative_unused"], "longest_search_runs": res["longest_search_runs"],
             "uniform_points": [{**point_fields(r["point"]), "status": r["status"],
                                 "seat_accel_rms_g": r["acceleration_rms_g"], "scale": r["scale"]}
                                for r in res["uniform_points"]]}
