@@ -34,7 +34,8 @@ from solver.timedomain import FORMULATIONS, INTEGRATORS, Disturbance
 from . import envelope as env
 from .rules import MAX_SAMPLES, check
 
-__all__ = ["Case", "ResolvedCase", "resolve", "load", "registry_name", "is_model_file", "surface_groups",
+__all__ = ["Case", "ResolvedCase", "resolve", "with_tolerances", "load", "registry_name", "is_model_file",
+           "surface_groups",
            "table_surfaces", "surface_elements", "is_aircraft", "default_disturbance", "element_kinds",
            "SURFACE_ALL", "DISTURBANCES", "DEFAULT_MODAL_DISTURBANCE", "DEFAULT_HINGE_DISTURBANCE_DEG",
            "NoElementError", "disturbance_of", "check_run_settings", "check_output_path", "require_element",
@@ -313,6 +314,11 @@ class Case:
         is given beside the 0.12 g one.
     accept_rfa : bool
         Run even if the RFA fails its check against p-k (the result carries the failed check).
+    hinge_stiffness_factor : float
+        Every element's stiffness × this factor (> 0; an actuator's rod and back-ups together): a
+        stiffness tolerance case (:func:`with_tolerances`).
+    structural_damping : float
+        Modal damping ratio added to every structural mode (fraction of critical, 0 … 0.2; 0.03 = 3 %).
     """
 
     model: str = _models.DEFAULT_MODEL
@@ -335,6 +341,8 @@ class Case:
     preload_nm: float = 0.0
     hinge_moment_limit_nm: float | None = None
     accept_rfa: bool = False
+    hinge_stiffness_factor: float = 1.0
+    structural_damping: float = 0.0
 
     def replace(self, **changes) -> "Case":
         """A copy with ``changes``."""
@@ -507,6 +515,7 @@ def resolve(case: Case, flags: Mapping | None = None, need_element: bool = True,
     if need_element:
         require_element(model, flags.get("_what", "a time-domain run"))
     check_run_settings(case, flags)
+    model = with_tolerances(model, case.hinge_stiffness_factor, case.structural_damping, flags)
     speed, rho, gaf_mach, point = flight(model, case, flags, atmosphere)
     if not model.elements:
         return ResolvedCase(case, model, None, None, {}, speed, rho, gaf_mach, point, None)
@@ -528,6 +537,44 @@ def resolve(case: Case, flags: Mapping | None = None, need_element: bool = True,
     else:
         fp_all = fp
     return ResolvedCase(case, model, surface, element, fp_all, speed, rho, gaf_mach, point, dist)
+
+
+def with_tolerances(model: ModalModel, hinge_stiffness_factor: float = 1.0, structural_damping: float = 0.0,
+                    flags: Mapping | None = None) -> ModalModel:
+    """``model`` with a stiffness and a damping tolerance case applied (the model itself when both are nominal).
+
+    Parameters
+    ----------
+    hinge_stiffness_factor : float
+        Every element's stiffness and generalized stiffness × this factor (> 0); an actuator's rod and
+        both back-up stiffnesses together, so that its series law (and every stiffness ratio) is
+        unchanged and the element is ``factor`` × as stiff — what ``hinge_stiffness_factor`` means for
+        the flutter analysis (GK_e × factor).
+    structural_damping : float
+        Damping ratio ζ added to every mode of the structure with its elements at nominal stiffness:
+        C += M Φ diag(2 ζ ω_i) Φᵀ M, with K Φ = M Φ Ω² and Φᵀ M Φ = I (rigid modes get none).
+    """
+    f = dict(flags or {})
+    k = check("hinge_stiffness_factor", hinge_stiffness_factor, f.get("hinge_stiffness_factor",
+                                                                       "hinge stiffness factor"))
+    zeta = check("structural_damping", structural_damping, f.get("structural_damping", "structural damping"))
+    if k <= 0:
+        raise ValueError(f"{f.get('hinge_stiffness_factor', 'hinge stiffness factor')} must be > 0 for a "
+                         f"time-domain run (0 removes the hinge: use the flutter analysis), got {k:g}")
+    if k != 1.0 and model.elements:
+        model = model.with_elements([e.with_freeplay(None, stiffness=k * e.stiffness, gk=k * e.gk,
+                                                     backup_main=k * e.backup_main, backup_cs=k * e.backup_cs)
+                                     for e in model.elements])
+    if zeta:
+        import dataclasses
+
+        import numpy as np
+        from scipy.linalg import eigh
+        lam, phi = eigh(model.gk_nominal, model.gm)
+        omega = np.sqrt(np.clip(lam, 0.0, None))
+        mp = model.gm @ phi
+        model = dataclasses.replace(model, gc=model.gc + (mp * (2.0 * zeta * omega)) @ mp.T)
+    return model
 
 
 def with_freeplay_law(model: ModalModel, freeplay_rad: Mapping, gap_offset_rad: float = 0.0,

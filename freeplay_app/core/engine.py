@@ -207,7 +207,7 @@ def _allowable(rc) -> dict:
                      flight_mach=rc.point.get("mach"), altitude_ft=rc.point.get("altitude_ft"))
     name = rc.surface or rc.element
     lim = surface_limits(rc.model, {name: els}, [fp], freeplay_rad=rc.element_freeplay_rad,
-                         disturbance=rc.disturbance, duration_s=c.duration_s, workers=1, dt_s=c.dt_s,
+                         disturbance=rc.disturbance, duration_s=c.duration_s, dt_s=c.dt_s,
                          formulation=c.formulation, integrator=c.integrator)[name]
     r = lim.points[0]
     return {"allowable_freeplay_deg": _deg(r.allowable_rad), "allowable_status": r.status,

@@ -86,6 +86,7 @@ RULES = dict([
     _r("disturbance_deg", "initial hinge rotation / pulse", "deg", -45.0, 45.0),
     _r("pulse_s", "pulse length", "s", 0.001, 2.0),
     _r("hinge_stiffness_factor", "factor on the hinge stiffness", "", 0.0, 100.0),
+    _r("structural_damping", "added modal damping ratio (fraction of critical)", "", 0.0, 0.2),
     _r("altitude_step_ft", "altitude step of the grid", "ft", 100.0, 50000.0),
     _r("workers", "worker processes", "", 1, 256),
     _r("sweep_points", "time-domain sweep points", "", 3, 60),
