@@ -23,8 +23,14 @@ Also: the LCO hinge moment against a fraction (10 %) of a limit hinge moment
 (:func:`hinge_moment_ratio`), the per-mode maximum modal displacement,
 velocity and acceleration (:func:`modal_extremes`, thesis Table 5.2), and
 an initial-condition trade-off table (:func:`initial_condition_table`,
-thesis Table 5.1).  Runs over many points go to local processes
-(:func:`run_many`).
+thesis Table 5.1).  Runs over many points go to any
+:class:`concurrent.futures.Executor` (:func:`run_many`; the app and the CLI
+pass the Dask executor of :mod:`freeplay_app.core.engine` — this module never
+imports dask): one task per flight point for the surfaces alone, one task
+per run for the combined search, scheduled run by run
+(:func:`combined_limits`).  The runs of a point share its
+eigendecompositions (:mod:`solver.timedomain.shared`).  Results are those
+of the sequential definition, bit for bit.
 """
 from __future__ import annotations
 

@@ -9,7 +9,6 @@ from scipy.linalg import eigh
 import models
 from freeplay_app.core import sweep
 from freeplay_app.core.case import Case, resolve, with_tolerances
-from freeplay_app.core.engine import run_sweep
 from freeplay_app.core.tolerance import tolerance_band, tolerance_study
 from solver.limits import FlightPoint, surface_limit
 
