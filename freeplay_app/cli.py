@@ -335,7 +335,10 @@ class ProgressBar:
             return
         from tqdm import tqdm
         if self._bar is None:
-            self._bar = tqdm(total=total, unit=f" {self.label}", file=self.stream, dynamic_ncols=True, leave=True)
+            import shutil
+            wide = shutil.get_terminal_size((0, 0)).columns > 0           # a terminal without a size: 80
+            self._bar = tqdm(total=total, unit=f" {self.label}", file=self.stream, dynamic_ncols=wide,
+                             ncols=None if wide else 80, leave=True)
         if self._bar.total != total:
             self._bar.total = total
         if self._bar.desc != self.phase:
