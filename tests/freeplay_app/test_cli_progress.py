@@ -19,7 +19,7 @@ def test_bar_draws_on_a_terminal_with_its_phase():
     bar(7, 9)                       # the total may change between phases
     bar.close()
     out = s.getvalue()
-    assert "surfaces alone" in out and "combined" in out and "7/9" in out
+    assert "combined" in out and "7/9" in out          # (tqdm redraws at most every 0.1 s: the last state)
 
 
 def test_bar_is_silent_when_stderr_is_not_a_terminal():
