@@ -498,9 +498,9 @@ def point_fields(p) -> dict:
             "speed_m_s": p.speed_m_s, "density_kg_m3": p.density_kg_m3, "gaf_mach": p.mach, "label": p.label}
 
 
-def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, workers, combined=True,
+def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, executor=None, combined=True,
                  progress=None, combined_tol: float = 1e-3, candidates: str = "critical", dt_s: float = 1e-3,
-                 hinge_moment_limit_nm: float | None = None, accept_rfa: bool = False) -> dict:
+                 hinge_moment_limit_nm: float | None = None, accept_rfa: bool = False, on_row=None) -> dict:
     """The allowable-freeplay table (``freeplay limits``, the app's view, the benchmark and the docs).
 
     Parameters
@@ -515,8 +515,9 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
         ``disturbance_for(freeplay_rad)`` → Disturbance (element ``None``: the surface's first element).
     duration_s : float
         Simulated time per run [s].
-    workers : int
-        Local processes.
+    executor : concurrent.futures.Executor, optional
+        Where the runs go (the Dask executor of :func:`freeplay_app.core.engine.executor`); default: this
+        process, one run after the other.
     combined : bool
         Also the combined limits (:func:`solver.limits.combined_limits`), searched over the same points.
     progress : callable, optional
@@ -533,6 +534,11 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     accept_rfa : bool
         Run even where the time-domain RFA fails its gate (:func:`~freeplay_app.core.case.rfa_gate`, checked
         at every GAF Mach of ``points`` before the first run; refused otherwise).
+    on_row : callable, optional
+        ``on_row(event)`` in the calling thread as results arrive: ``{"kind": "point", "surface", "done",
+        "total", "allowable_freeplay_deg", "critical": point fields}`` (the surface's running minimum over
+        the points done so far), then ``{"kind": "surface", "row": surface row}`` per surface and
+        ``{"kind": "combined", "combined": {...}}`` at the end.
 
     Returns
     -------
@@ -547,8 +553,21 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     run_kw = {"dt_s": dt_s} if dt_s != 1e-3 else {}
     run_kw.update(rfa_kwargs(accept_rfa))
     gate = _points_gate(model, points, accept_rfa)      # before the first run (and the workers inherit the fits)
+    seen = {s: [] for s in groups}
+
+    def on_point(name, r):
+        if on_row is None:
+            return
+        seen[name].append(r)
+        ok = [x for x in seen[name] if x.allowable_rad is not None]
+        best = min(ok, key=lambda x: x.allowable_rad) if ok else None
+        on_row({"kind": "point", "surface": name, "done": len(seen[name]), "total": len(points),
+                "allowable_freeplay_deg": None if best is None else math.degrees(best.allowable_rad),
+                "critical": point_fields(None if best is None else best.point),
+                "seat_accel_rms_g": None if best is None else best.acceleration_rms_g,
+                "frequency_hz": None if best is None else best.frequency_hz})
     lims = surface_limits(model, groups, points, freeplay_rad=freeplay_rad, disturbance=disturbance_for(freeplay_rad),
-                          duration_s=duration_s, workers=workers, progress=progress, **run_kw)
+                          duration_s=duration_s, executor=executor, progress=progress, on_point=on_point, **run_kw)
     runs = len(groups) * len(points)
     rows = []
     cutoff = model.meta.get("cutoff_hz")
@@ -578,6 +597,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
             row.update(_hinge_moment_row(model, groups[name], c, freeplay_rad, disturbance_for, duration_s,
                                          hinge_moment_limit_nm, run_kw))
         rows.append(row)
+        if on_row is not None:
+            on_row({"kind": "surface", "row": row})
     doc = {"surfaces": rows, "combined": None, "runs": runs, "rfa_check": gate}
     with_lco = {k: v.allowable_rad for k, v in lims.items() if v.allowable_rad is not None}
     if combined and with_lco:
@@ -588,8 +609,10 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
             raise ValueError(f"candidates must be 'critical' or 'uniform', got {candidates!r}")
         cands = [lims[k].critical.point for k in with_lco] if candidates == "critical" else []
         res = combined_limits(model, with_lco, points, groups=groups, candidates=cands,
-                              disturbance=disturbance_for(with_lco[tight]), duration_s=duration_s, workers=workers,
-                              progress=progress, tol=combined_tol, **run_kw)
+                              disturbance=disturbance_for(with_lco[tight]), duration_s=duration_s,
+                              executor=executor, progress=progress, tol=combined_tol,
+                              # two runs in flight per worker: a worker never waits for the round trip
+                              slots=2 * (getattr(executor, "n_workers", None) or 1), **run_kw)
         doc["combined"] = {}
         for meth in ("fixed-tightest", "uniform"):
             c = res[meth]
@@ -600,10 +623,13 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
         doc["combined_search"] = {
             "surfaces_without_lco": [k for k in lims if k not in with_lco],
             "fixed_tightest_candidates": [p.label for p in cands],
+            "speculative_unused": res["speculative_unused"], "longest_search_runs": res["longest_search_runs"],
             "uniform_points": [{**point_fields(r["point"]), "status": r["status"],
                                 "seat_accel_rms_g": r["acceleration_rms_g"], "scale": r["scale"]}
                                for r in res["uniform_points"]]}
         doc["runs"] += res["runs"]
+        if on_row is not None:
+            on_row({"kind": "combined", "combined": doc["combined"]})
     return doc
 
 
@@ -643,11 +669,17 @@ def _hinge_moment_row(model, elements, critical, freeplay_rad, disturbance_for, 
 
 def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid", altitude_step_ft: float = 500.0,
            combined: bool = False, workers: int = 1, progress=None, flags: Mapping | None = None,
-           registry=None) -> dict:
+           registry=None, executor=None, on_row=None) -> dict:
     """Allowable freeplay per surface (and combined) of ``case``'s model over flight points.
 
     ``case`` gives the model, element kind, freeplay of the limit runs (one angle, the result scales
     with it), the disturbance, duration, output step and the hinge-moment limit.
+
+    Where the runs go: ``executor`` — any :class:`concurrent.futures.Executor`, normally the Dask
+    executor of :func:`freeplay_app.core.engine.executor` wrapped by
+    :func:`~freeplay_app.core.shared_models.sharing_models` (``freeplay limits`` and the app's view);
+    default: this process.  ``workers`` (checked, recorded in the document) is the number of workers
+    behind it.  ``on_row``: see :func:`limits_table`.
     """
     f = dict(flags or {})
     m = load(case.model, case.element_kind, registry)
@@ -674,11 +706,15 @@ def limits(case: Case, surfaces=None, speeds=None, at=None, points: str = "grid"
 
     disturbance_for(d0)                  # the disturbance's rules, before the first run
     tic = time.perf_counter()
-    doc = limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, workers, combined=combined,
-                       progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm,
-                       accept_rfa=case.accept_rfa)
+
+    def table(ex):
+        return limits_table(m, surfaces, pts, d0, disturbance_for, case.duration_s, ex, combined=combined,
+                            progress=progress, dt_s=case.dt_s, hinge_moment_limit_nm=case.hinge_moment_limit_nm,
+                            on_row=on_row, accept_rfa=case.accept_rfa)
+    doc = table(executor)
+    workers = getattr(executor, "n_workers", None) or workers
     doc = {"model": m.name, "criterion_g": 0.12, "n_points": len(pts), "workers": workers,
-           "time_s": time.perf_counter() - tic, **doc}
+           "engine": "serial" if executor is None else "executor", "time_s": time.perf_counter() - tic, **doc}
     if not combined:
         doc.pop("combined")
         doc.pop("combined_search", None)
