@@ -366,7 +366,7 @@ def _engine_kw(args) -> dict:
 def _sweep_speeds(args):
     """``freeplay sweep --model ... --speeds ...``: a sweep definition of the case over the speeds (in this process
     unless --workers/--scheduler), printed as before definitions existed."""
-    from .core.case import load, require_element, resolve
+    from .core.case import load, require_element, resolve, rfa_gate
     from .core.engine import run_sweep
     from .core.sweep import speeds_definition
     case = _case(args)
@@ -376,7 +376,8 @@ def _sweep_speeds(args):
     if v is None:
         raise ValueError(f"{FLAGS['speeds']} [m/s] are required")
     for s in v:                                              # every check before the first run
-        resolve(case.replace(speed_m_s=float(s)), FLAGS)
+        rc = resolve(case.replace(speed_m_s=float(s)), FLAGS)
+    gate = rfa_gate(rc.model, [rc.gaf_mach], case.accept_rfa, rc.density_kg_m3)   # and the RFA's (as jobs.sweep)
     if args.plot:
         raise ValueError("--plot maps a Mach x altitude sweep: give a sweep definition file")
     if len(set(float(s) for s in v)) < len(v):              # a repeated speed: the runs as given
@@ -391,7 +392,7 @@ def _sweep_speeds(args):
             if r["status"] != "ok":
                 raise ValueError(f"{FLAGS['speeds']} {r['speed_m_s']:g}: {r['error']}")
         doc = {"model": m.name, "freeplay_deg": case.freeplay_deg,
-               "rows": [{k: r[c] for k, c in _SPEED_ROW} for r in run.rows]}
+               "rows": [{k: r[c] for k, c in _SPEED_ROW} for r in run.rows], "rfa_check": gate}
 
     def human(d):
         for r in d["rows"]:

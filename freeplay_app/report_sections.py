@@ -428,11 +428,9 @@ def relevant_validation_rows(model) -> list[str]:
         pick = [n for n in names if n.startswith(("airfoil-", "rfa-gate-airfoil"))
                 or n in ("method-identity", "homogeneity", "df-vs-time-domain")]
     elif name.startswith("vla"):
-        variant = model.meta.get("variant") or name.split("-", 1)[-1]
         pick = [n for n in names if n.startswith(("vla-", "fm-", f"rfa-gate-{name}"))
                 or n in ("bush-vs-actuator-mac", "backup-stiffness-identification", "dlm-vs-theodorsen",
                          "spline-rigid-body")]
-        del variant
     elif name.startswith("agard"):
         pick = [n for n in names if n.startswith(("agard", "rfa-gate-agard"))]
     else:

@@ -39,7 +39,7 @@ from .case import SURFACE_ALL, Case, load, resolve, rfa_kwargs, surface_elements
 from .rules import check
 from .sweep import CASE_FIELDS, SweepDefinition, case_of, points
 
-__all__ = ["SweepRun", "run_sweep", "executor", "compute_point", "run_batch", "RETRIES", "auto_batch_size",
+__all__ = ["SweepRun", "WORKER_CONFIG", "run_sweep", "executor", "compute_point", "run_batch", "RETRIES", "auto_batch_size",
            "local_cluster"]
 
 #: times dask reruns a task whose worker died (or that raised outside the per-point guard)
@@ -277,15 +277,33 @@ def auto_batch_size(n_points: int, n_workers: int) -> int:
 
 
 # ---------------------------------------------------------------- the cluster
+#: worker settings for long GIL-holding tasks (the compiled kernels hold the GIL for a whole run): no
+#: statistical profiler (a 10 ms sampling thread), no GIL-contention monitor, a slow event-loop tick and
+#: system monitor.  On this loaded 2-core machine they cut a 3-run task's worker CPU time by ~25 %
+#: (0.51-0.77 s → 0.38-0.64 s against 0.26-0.31 s in the calling process, load average 15-16).
+#: Dask's default MALLOC_TRIM_THRESHOLD_ is left out of the workers' environment: setting it switches off
+#: glibc's dynamic mmap threshold, so that every array above 128 kB of a run (the 204-state histories are
+#: 8-16 MB) is mapped and page-faulted afresh.
+WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1,
+                                                         "OPENBLAS_NUM_THREADS": 1},
+                 "distributed.worker.profile.enabled": False,
+                 "distributed.admin.system-monitor.gil.enabled": False,
+                 "distributed.admin.system-monitor.interval": "2s",
+                 "distributed.admin.tick.interval": "500ms"}
+
+
 def local_cluster(workers: int | None = None):
     """A ``distributed.LocalCluster`` of ``workers`` processes (default: CPU count), one thread each, no dashboard
     (its health endpoint on a random port), scheduler on a random port."""
     import logging
 
+    import dask
     from distributed import LocalCluster
     n = (os.cpu_count() or 1) if workers is None else check("workers", workers, "workers", integer=True)
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                        scheduler_port=0, scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+    with dask.config.set(WORKER_CONFIG):             # the workers take it at spawn
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                            scheduler_port=0, scheduler_kwargs={"dashboard_address": ":0"},
+                            silence_logs=logging.ERROR)
 
 
 @contextlib.contextmanager

@@ -17,7 +17,7 @@ import contextlib
 import threading
 from concurrent.futures import Executor
 
-__all__ = ["ModelSharingExecutor", "sharing_models", "cluster", "WORKER_CONFIG"]
+__all__ = ["ModelSharingExecutor", "sharing_models", "cluster"]
 
 
 def _warm() -> None:
@@ -80,19 +80,6 @@ def sharing_models(executor: Executor):
         shared.shutdown()
 
 
-#: worker settings for long GIL-holding tasks (the compiled kernels hold the GIL for a whole run): no
-#: statistical profiler (a 10 ms sampling thread), no GIL-contention monitor, a slow event-loop tick and
-#: system monitor.  On this loaded 2-core machine they cut a 3-run task's worker CPU time by ~25 %
-#: (0.51-0.77 s → 0.38-0.64 s against 0.26-0.31 s in the calling process, load average 15-16).
-#: Dask's default MALLOC_TRIM_THRESHOLD_ is left out of the workers' environment: setting it switches off
-#: glibc's dynamic mmap threshold, so that every array above 128 kB of a run (the 204-state histories are
-#: 8-16 MB) is mapped and page-faulted afresh.
-WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1,
-                                                         "OPENBLAS_NUM_THREADS": 1},
-                 "distributed.worker.profile.enabled": False,
-                 "distributed.admin.system-monitor.gil.enabled": False,
-                 "distributed.admin.system-monitor.interval": "2s",
-                 "distributed.admin.tick.interval": "500ms"}
 
 
 class _LazyCluster(Executor):
@@ -107,12 +94,8 @@ class _LazyCluster(Executor):
     def _started(self) -> ModelSharingExecutor:
         with self._lock:
             if self._ex is None:
-                import dask
-                import distributed  # noqa: F401  (its defaults first: set() would hide them on exit)
-
                 from .engine import executor
-                with dask.config.set(WORKER_CONFIG):             # the LocalCluster's workers take it at spawn
-                    inner = self._stack.enter_context(executor(scheduler=self.scheduler, workers=self.workers))
+                inner = self._stack.enter_context(executor(scheduler=self.scheduler, workers=self.workers))
                 self._ex = self._stack.enter_context(sharing_models(inner))
             return self._ex
 

@@ -78,7 +78,9 @@ def test_tolerance_study_on_the_serial_engine_is_surface_limit_on_the_changed_mo
     from solver.timedomain import Disturbance
     m = with_tolerances(models.build_cached("airfoil"), 0.8, 0.02)
     pts = [FlightPoint(v, m.meta["density_kg_m3"], float(m.gaf.mach[0]), "") for v in (12.0, 17.447)]
-    ref = surface_limit(m, "flap", pts, math.radians(1.0), Disturbance("modal", 0.01), duration_s=2.0)
+    from freeplay_app.core.case import rfa_kwargs              # the gated fit of every time-domain job
+    ref = surface_limit(m, "flap", pts, math.radians(1.0), Disturbance("modal", 0.01), duration_s=2.0,
+                        **rfa_kwargs())
     case = next(c for c in band["cases"] if c["case"] == {"hinge_stiffness_factor": 0.8, "structural_damping": 0.02})
     assert case["allowable_freeplay_deg"] == pytest.approx(math.degrees(ref.allowable_rad), rel=1e-12)
 
