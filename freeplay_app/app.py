@@ -27,7 +27,7 @@ from panel.io.state import set_curdoc
 
 from . import export, plots
 from .importer import ImportPanel, SessionRegistry
-from .cards import result_card
+from .cards import flutter_card, result_card
 from .core.case import SURFACE_ALL
 from .study import APP_DEFAULT, ELEMENT_KINDS, INPUT_PARAMETERS, Study
 from .compare_view import ComparisonView
@@ -85,6 +85,17 @@ def _card_html(card: dict) -> str:
     body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
                    for k, v in rows)
     return (f'<div class="fp-card" data-status="{html.escape(key)}">'
+            f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>'
+            f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
+
+
+def _flutter_card_html(card: dict) -> str:
+    """The flutter summary (:func:`freeplay_app.cards.flutter_card`) as a card like the results card."""
+    key = card.get("status_key", "")
+    cls = {"flutters": "fp-diverges", "free-flutters": "fp-lco", "stable": "fp-decays"}.get(key, "fp-none")
+    body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
+                   for k, v in card["rows"])
+    return (f'<div class="fp-card fp-flutter-summary" data-status="{html.escape(key)}">'
             f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>'
             f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
 
@@ -206,6 +217,7 @@ class StudyApp(pn.viewable.Viewer):
                                                height=14, css_classes=["fp-progress"])
         self.df_header = pn.pane.Markdown("### Describing function vs time domain", margin=(0, 10))
         self.flutter_header = pn.pane.Markdown("### Flutter (p-k)", margin=(0, 10))
+        self.flutter_card = pn.pane.HTML("", stylesheets=[CARD_CSS], css_classes=["fp-flutter-card"], width=560)
         self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
                                           css_classes=["fp-progress-text"])
         self.limits_view = LimitsView(self.study)
@@ -327,22 +339,15 @@ class StudyApp(pn.viewable.Viewer):
     def _update_headers(self):
         s = self.study
         aircraft = s.info is not None and s.info.aircraft
+        self.flutter_card.object = _flutter_card_html(flutter_card(s.flutter_nominal, s.flutter_free))
         if aircraft:
-            def speed(st):
-                mf = getattr(st, "matched", None)
-                vf = None if mf is None else mf.flutter_speed_m_s
-                return "—" if mf is None else ("none up to 2 × matched" if vf is None else f"{vf:.1f} m/s")
-            mf = getattr(s.flutter_free, "matched", None)
-            where = "" if mf is None else f", ρ = {mf.density_kg_m3:.3f} kg/m³, matched V = {mf.speed_m_s:.1f} m/s"
-            self.flutter_header.object = (f"#### Flutter (p-k at {s.altitude_ft:g} ft{where}): nominal "
-                                          f"{speed(s.flutter_nominal)}; {s.surface} free {speed(s.flutter_free)}")
+            self.flutter_header.object = f"### Flutter (p-k, matched point at {s.altitude_ft:,.0f} ft)"
             c = s.df_curve
             self.df_header.object = (
                 f"#### LCO amplitude across Mach at {s.altitude_ft:g} ft: describing function vs time domain"
                 + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
             return
-        self.flutter_header.object = "### Flutter (p-k): " + plots.flutter_speeds_text(s.flutter_nominal,
-                                                                                       s.flutter_free)
+        self.flutter_header.object = "### Flutter (p-k)"
         c = s.df_curve
         self.df_header.object = ("### LCO amplitude: describing function vs time domain"
                                  + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
@@ -488,8 +493,8 @@ class StudyApp(pn.viewable.Viewer):
                      self.time_pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")
         return pn.Column(intro, self.alert, self.note, top, "### Phase portraits (converged window)", self.phase_pane,
                          self.df_header, self.progress_text, self.progress, self.df_pane,
-                         self.flutter_header, self.flutter_pane, self.limits_card, self.compare_card,
-                         sizing_mode="stretch_width")
+                         self.flutter_header, self.flutter_card, self.flutter_pane, self.limits_card,
+                         self.compare_card, sizing_mode="stretch_width")
 
     def _on_section(self, *_):
         """The comparison computes only while its section is open."""

@@ -1,7 +1,7 @@
-"""The results card of a run: display strings with units (the app's card, its CSV summary and tests).
+"""The results and flutter cards of a run: display strings with units (the app's cards, its CSV summary, tests).
 
 UI-free text only: :func:`result_card` turns an :class:`solver.study.LcoStudy` and its flutter analyses into
-strings; the page lays them out (:mod:`freeplay_app.app`).
+strings, :func:`flutter_card` the flutter analyses alone; the page lays them out (:mod:`freeplay_app.app`).
 """
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ import numpy as np
 from solver.atmosphere import m_to_ft
 from solver.study import FlutterStudy, LcoStudy
 
-from .core.display import deg3, sig
+from .core.display import deg3, flight_point, sig, with_unit
 from .core.jobs import MatchedFlutterStudy
 
-__all__ = ["STATUS_LABELS", "no_lco_reason", "result_card", "df_amplitude_text"]
+__all__ = ["STATUS_LABELS", "no_lco_reason", "result_card", "df_amplitude_text", "flutter_card"]
 
 
 STATUS_LABELS = {"lco-periodic": "LCO (periodic)", "lco-nonperiodic": "LCO (non-periodic)",
@@ -140,3 +140,83 @@ def _hinge_moment_text(lco: LcoStudy, limit_nm: float | None) -> str:
     return (f"{sig(hinge_moment_amplitude(lco))} N m = {sig(10 * ratio)} % of {sig(limit_nm)} N m; "
             f"allowable ±{sig(allow)} deg")
 
+
+
+def _flutter_speed_text(st: FlutterStudy | None) -> str:
+    """"123 m/s at 32.7 Hz (mode 12)" of a flutter analysis; the matched point's "none up to 2 × matched"."""
+    if st is None:
+        return "—"
+    if isinstance(st, MatchedFlutterStudy):
+        mf = st.matched
+        mech = mf.mechanism()
+        if mech is None:
+            return "none up to 2 × matched"
+        return (f"{with_unit(mf.flutter_speed_m_s, 'm/s')} at {with_unit(mech['frequency_hz'], 'Hz')} "
+                f"({mech['mode']})")
+    f = st.flutter
+    if f is None:
+        return "none in range"
+    label = st.pk.mode_labels[f.mode] if 0 <= f.mode < len(st.pk.mode_labels) else f"mode {f.mode}"
+    return f"{with_unit(f.speed_m_s, 'm/s')} at {with_unit(f.frequency_hz, 'Hz')} ({label})"
+
+
+def flutter_card(nominal: FlutterStudy | None, free: FlutterStudy | None) -> dict:
+    """The flutter summary as a card: a verdict and rows of (quantity, value with unit).
+
+    Parameters
+    ----------
+    nominal, free : FlutterStudy or None
+        p-k at nominal hinge stiffness and with the surface free (zero hinge stiffness); for an aircraft
+        :class:`~freeplay_app.core.jobs.MatchedFlutterStudy` of the matched point.
+
+    Returns
+    -------
+    dict
+        ``status`` (short verdict), ``status_key`` (``"flutters"``, ``"free-flutters"``, ``"stable"`` or
+        ``""`` without a result), ``explanation`` (one sentence) and ``rows``: a list of
+        (label, value) strings — speeds in m/s, frequencies in Hz, density in kg/m³, the point as
+        ``Mach 0.70 / 7,500 ft``.
+    """
+    if nominal is None:
+        return {"status": "—", "status_key": "", "explanation": "no flutter analysis yet", "rows": []}
+    matched = isinstance(nominal, MatchedFlutterStudy)
+    free_name = (getattr(free, "surface", None) or "surface") + " free" if matched else "zero hinge stiffness"
+    rows = []
+    if matched:
+        mf = nominal.matched
+        rows += [("envelope point", flight_point(mf.mach, m_to_ft(mf.altitude_m))),
+                 ("matched airspeed", with_unit(mf.speed_m_s, "m/s")),
+                 ("density", with_unit(mf.density_kg_m3, "kg/m³"))]
+        nom_fl = nominal.flutters
+        free_fl = isinstance(free, MatchedFlutterStudy) and free.flutters
+    else:
+        rows += [("density", with_unit(nominal.density_kg_m3, "kg/m³"))]
+        nom_fl = nominal.flutter is not None
+        free_fl = free is not None and free.flutter is not None
+    rows.append(("flutter speed, nominal stiffness", _flutter_speed_text(nominal)))
+    if free is not None:
+        rows.append((f"flutter speed, {free_name}", _flutter_speed_text(free)))
+    if matched:
+        for label, st in (("margin, nominal", nominal), (f"margin, {free_name}", free)):
+            m = None if st is None else st.matched.margin
+            if m is not None:
+                rows.append((label, f"{sig(100 * m)} % of the matched airspeed"))
+    if matched:
+        if nom_fl:
+            key, status, why = "flutters", "flutters", "flutters at the matched airspeed even at nominal stiffness"
+        elif free_fl:
+            key, status, why = ("free-flutters", f"flutters with the {free_name}",
+                                f"stable at nominal stiffness; with the {free_name} it flutters at the matched "
+                                "airspeed, so freeplay can give an LCO here")
+        else:
+            key, status, why = ("stable", "no flutter",
+                                f"stable at the matched airspeed, at nominal stiffness and with the {free_name}")
+    else:
+        if nom_fl:
+            key, status, why = "flutters", "flutters", "a branch goes unstable at nominal hinge stiffness in range"
+        elif free_fl:
+            key, status, why = ("free-flutters", "flutters at zero stiffness",
+                                "stable at nominal hinge stiffness; unstable at zero hinge stiffness in range")
+        else:
+            key, status, why = "stable", "no flutter", "no branch goes unstable in the speed range"
+    return {"status": status, "status_key": key, "explanation": why, "rows": rows}

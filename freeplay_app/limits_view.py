@@ -30,6 +30,7 @@ from . import export
 import models as _models
 
 from .core import case as core_case
+from .core import display
 from .core import jobs, work
 from .core.case import Case
 from .study import ELEMENT_KINDS, Study
@@ -202,12 +203,13 @@ def _band_note(r: dict) -> str:
     if not r.get("critical_above_cutoff"):
         return ""
     cut, a_in, c_in = r["model_cutoff_hz"], r.get("allowable_within_cutoff_deg"), r.get("critical_within_cutoff")
-    msg = (f"critical LCO at {r['frequency_hz']:.1f} Hz, above the model's {cut:g} Hz modal cut-off "
-           "(modes not verified there)")
+    msg = (f"critical LCO at {display.with_unit(r['frequency_hz'], 'Hz')}, above the model's {cut:g} Hz modal "
+           "cut-off (modes not verified there)")
     if a_in is None:
         return msg + f"; no LCO within {cut:g} Hz at the grid points"
-    return (msg + f"; within {cut:g} Hz: ±{a_in:.3f} deg at Mach {c_in['mach']:.2f}, "
-            f"{c_in['altitude_ft']:.0f} ft ({c_in['frequency_hz']:.1f} Hz)")
+    return (msg + f"; within {cut:g} Hz: ±{display.with_unit(a_in, 'deg')} at "
+            f"{display.flight_point(c_in['mach'], c_in['altitude_ft'])} "
+            f"({display.with_unit(c_in['frequency_hz'], 'Hz')})")
 
 
 def _rows(kind: str, doc: dict) -> list[dict]:
@@ -223,7 +225,7 @@ def _rows(kind: str, doc: dict) -> list[dict]:
     for meth, c in (doc.get("combined") or {}).items():
         if not c:
             continue
-        fp = ", ".join(f"{k} ±{v:.3f}" for k, v in c["freeplay_deg"].items())
+        fp = ", ".join(f"{k} ±{display.sig(v)}" for k, v in c["freeplay_deg"].items())
         out.append({"element_kind": kind, "surface": f"combined ({meth})", "elements": fp + " deg",
                     "allowable_freeplay_deg": min(c["freeplay_deg"].values()) if c["freeplay_deg"] else None,
                     **_fmt_point(c), "seat_accel_rms_g": c.get("seat_accel_rms_g"), "frequency_hz": None,
@@ -267,13 +269,10 @@ class LimitsView(pn.viewable.Viewer):
 
     @staticmethod
     def _frame(rows):
+        """The table for the page: numbers with units (:func:`freeplay_app.core.display.limits_table_text`)."""
         import pandas as pd
-        cols = {"element_kind": "element", "surface": "surface", "elements": "elements / freeplays",
-                "allowable_freeplay_deg": "allowable freeplay ±δ (deg)", "mach": "critical Mach",
-                "altitude_ft": "critical altitude (ft)", "seat_accel_rms_g": "seat RMS at δ0 (g)",
-                "frequency_hz": "LCO frequency (Hz)", "note": "note"}
-        df = pd.DataFrame([{k: r.get(k) for k in cols} for r in rows], columns=list(cols))
-        return df.rename(columns=cols)
+        cols = [h for h, _ in display.LIMITS_HEADINGS]
+        return pd.DataFrame(display.limits_table_text(rows), columns=cols)
 
     def _on_model(self, *_):
         s = self.study
@@ -327,7 +326,7 @@ class LimitsView(pn.viewable.Viewer):
             "Allowable freeplay by the **0.12 g RMS pilot-seat** criterion, per control surface alone (the others "
             "without freeplay) and combined (all at once), at the critical point of a Mach × altitude grid of the "
             "envelope (the same table as `freeplay limits --combined`). The response is homogeneous in δ0, so "
-            "allowable = δ0 · 0.12 g / a_rms. An empty allowable value: no LCO at any grid point.",
+            "allowable = δ0 · 0.12 g / a_rms. \"no LCO\": no LCO at any grid point.",
             sizing_mode="stretch_width")
         controls = pn.Row(self.w_kinds, self.w_step, self.w_fp, self.w_dur, self.w_comb, sizing_mode="stretch_width")
         return pn.Column(intro, controls, pn.Row(self.b_run, self.b_cancel, self.download), self.bar, self.text,

@@ -248,7 +248,9 @@ def test_page_object_of_the_aircraft(air):
     html = app.card.object
     assert "envelope point" in html and "(pilot seat)" in html and "elevator ±0.500 deg" in html
     assert app.envelope_view.layout.visible and app.w_mach.visible and not app.w_speed.visible
-    assert "Flutter (p-k at 7500 ft" in app.flutter_header.object and "elevator free" in app.flutter_header.object
+    assert "Flutter (p-k, matched point at 7,500 ft)" in app.flutter_header.object
+    assert "fp-flutter-summary" in app.flutter_card.object and "elevator free" in app.flutter_card.object
+    assert "Mach 0.70 / 7,500 ft" in app.flutter_card.object
     assert "across Mach" in app.df_header.object and "describing function vs time domain" in app.df_header.object
     assert not app.limits_view.alert.visible and app.limits_view.table.family == "vla"
     assert app.limits_view.table.param.kinds.objects == ["bush", "actuator"]
