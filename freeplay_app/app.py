@@ -148,6 +148,26 @@ class StudyApp(pn.viewable.Viewer):
             loc.sync(s, {p: p for p in URL_PARAMETERS}, on_error=lambda bad: s.apply(**bad))
             loc.param.watch(self._complete_url, "search")
         pn.state.onload(self._loaded)
+        if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
+            pn.state.curdoc.on_session_destroyed(self._session_destroyed)
+
+    def _session_destroyed(self, session_context) -> None:
+        """Free this session's state when its browser session ends (Bokeh calls it after the
+        unused-session lifetime): stop the study (work in flight finishes into nothing), cancel the
+        session's background tasks, stop its periodic callbacks and let go of every result, so
+        that nothing shared (caches, workers, callbacks) refers to the closed document."""
+        try:
+            self.study.close()
+            self.limits_view.close()
+            self.compare_view.close()
+            self.envelope_view.close()
+            for pipe in (self.lco_pipe, self.flutter_pipe, self.df_pipe, self.sweep_pipe):
+                pipe.clear()
+                with param.edit_constant(pipe):
+                    pipe.data = None
+            self._location = None
+        except Exception:          # cleaning up must never raise into Bokeh's session teardown
+            log.exception("freeing a closed session failed")
 
     # ------------------------------------------------------------ widgets
     def _build_widgets(self) -> None:
@@ -534,14 +554,24 @@ def _session_dispatcher(doc):
     """``dispatch`` for a session's study: coroutine functions via ``pn.state.execute`` (background
     work), plain functions as document-locked next-tick callbacks of the session's document."""
     def dispatch(fn):
+        if doc is not None and _session_gone(doc):
+            return None                  # the session ended: nothing runs for its document any more
         if inspect.iscoroutinefunction(fn) or doc is None or doc.session_context is None:
             return pn.state.execute(fn)
 
         def locked():
+            if _session_gone(doc):
+                return
             with set_curdoc(doc):
                 fn()
         doc.add_next_tick_callback(locked)
     return dispatch
+
+
+def _session_gone(doc) -> bool:
+    """True once Bokeh destroyed the session of ``doc`` (its roots are deleted then)."""
+    ctx = doc.session_context
+    return not hasattr(doc, "_roots") or (ctx is not None and getattr(ctx, "destroyed", False))
 
 
 def _batch():

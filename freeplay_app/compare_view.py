@@ -224,6 +224,14 @@ class ComparisonView(pn.viewable.Viewer):
             except Exception:
                 self._poll = None
 
+    def close(self) -> None:
+        """The session ended: cancel the comparison of this view and stop polling."""
+        self.active = False
+        if self.cmp._task is not None:
+            self.cmp._task.cancel()
+        _stop(self._poll)
+        self._poll = None
+
     def _tick(self):
         if not self.cmp.poll() and self._poll is not None:
             self._poll.stop()
@@ -253,3 +261,12 @@ class ComparisonView(pn.viewable.Viewer):
                          pn.Row(self.hinge_pane, self.acc_pane, sizing_mode="stretch_width"),
                          "#### LCO side by side", self.metrics, "#### Maximum modal response per mode", self.modal,
                          sizing_mode="stretch_width")
+
+
+def _stop(callback) -> None:
+    """Stop a periodic callback (None: nothing to stop); never raises."""
+    if callback is not None:
+        try:
+            callback.stop()
+        except Exception:
+            pass

@@ -227,6 +227,12 @@ class EnvelopeView(pn.viewable.Viewer):
                 pass
             self._poll = None
 
+    def close(self) -> None:
+        """The session ended: stop polling and let go of its document (the shared map job continues)."""
+        self._stop_polling()
+        self._doc = None
+        self._job = None
+
     def _refresh(self):
         """Draw the points computed since the last call; stop polling when the map is complete."""
         job = self._job

@@ -301,6 +301,16 @@ class LimitsView(pn.viewable.Viewer):
         except Exception:
             self._poll = None
 
+    def close(self) -> None:
+        """The session ended: cancel its table (stops after the current run) and stop polling."""
+        self.table.cancel()
+        if self._poll is not None:
+            try:
+                self._poll.stop()
+            except Exception:
+                pass
+            self._poll = None
+
     def _tick(self):
         if not self.table.poll() and self._poll is not None:
             self._poll.stop()

@@ -499,6 +499,7 @@ class Study(param.Parameterized):
         self._sweep_points: list = []
         self._sweep_published = 0.0
         self._busy: set = set()
+        self._closed = False
         #: number of (re)computations of each result (for tests and benchmarks)
         self.recomputations = {j: 0 for j in JOBS}
         #: (job, compute [s], publish [s]) of the last jobs
@@ -633,7 +634,7 @@ class Study(param.Parameterized):
                 self._adapting = was
 
     def _inputs_changed(self, *events) -> None:
-        if self._adapting:
+        if self._adapting or self._closed:
             return
         names = {e.name for e in events}
         old = {e.name: e.old for e in events}
@@ -693,7 +694,7 @@ class Study(param.Parameterized):
                 finally:
                     timer.cancel()
                     self._set_busy("model", False)
-                if self.model != name:       # another model was picked meanwhile
+                if self.model != name or self._closed:    # another model was picked meanwhile, or closed
                     return
                 if ok:
                     _BUILT.add((id(self._registry), name))
@@ -705,6 +706,8 @@ class Study(param.Parameterized):
         self._model_changed(previous, kind, reset)
 
     def _model_changed(self, previous: str, kind: str | None, reset: bool) -> None:
+        if self._closed:             # the session ended while the model was being built
+            return
         try:
             self._adapt_to_model(kind=kind, reset=reset)
         except Exception as exc:   # a model that cannot be built: back to the previous one
@@ -819,6 +822,8 @@ class Study(param.Parameterized):
     # ------------------------------------------------------------ scheduling
     def refresh(self) -> None:
         """Validate the inputs and bring every result up to date (inline or in the background)."""
+        if self._closed:
+            return
         try:
             self._target = self.inputs()
         except (ValueError, KeyError) as exc:
@@ -840,6 +845,8 @@ class Study(param.Parameterized):
 
     def resume(self) -> None:
         """Start the background work left by ``defer=True`` (the app calls it on page load)."""
+        if self._closed:
+            return
         self._deferred = False
         if self._target is not None:
             self._kick()
@@ -910,7 +917,7 @@ class Study(param.Parameterized):
             self.param.update(sweep=[], sweep_done=0, sweep_total=len(self._sweep_speeds))
 
     def _current_key(self, job: str, key) -> bool:
-        if self._target is None:
+        if self._target is None or self._closed:
             return False
         if job == "sweep":
             return key[0] == self._target.key("sweep") == self._sweep_key and key[1] == len(self._sweep_points)
@@ -988,6 +995,8 @@ class Study(param.Parameterized):
                   file=sys.stderr, flush=True)
 
     def _set_busy(self, job: str, on: bool) -> None:
+        if self._closed:
+            return
         if on:
             self._busy.add(job)
         else:
@@ -1019,8 +1028,31 @@ class Study(param.Parameterized):
         finally:
             self._worker_active = False
             self._busy.clear()
-            if self.busy:
+            if self.busy and not self._closed:
                 self.busy = []
+
+    def close(self) -> None:
+        """End the study for good (the app calls it when its browser session is destroyed).
+
+        No further work starts, work still running finishes into nothing (its
+        result is dropped, never published to a document that is gone), a
+        model build in flight is not adapted to, and the study lets go of its
+        results and of its dispatcher (which holds the session's document).
+        Idempotent.
+        """
+        self._closed = True
+        self._deferred = True            # the background loop stops before its next step
+        self._target = None
+        self._dispatch = None
+        self._df_ref = None
+        self._sweep_points = []
+        if self._registry is not _models:    # a session's registry: its id may be reused by another
+            _BUILT.difference_update([k for k in list(_BUILT) if k[0] == id(self._registry)])
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` was called."""
+        return self._closed
 
     # ------------------------------------------------------------ presentation helpers
     @property
