@@ -12,7 +12,14 @@ It also starts ``python -m solver.timedomain.warmup`` in a separate process:
 on a fresh install numba compiles the integrators' kernels there (≈ 14 s,
 once; the on-disk cache serves every later process in well under a second),
 so the first actuator run of a session does not wait for the compiler.
+
+``on_session_destroyed`` runs after a browser session was destroyed (the page
+has freed its own state by then): it collects the session's reference cycles
+and returns the freed heap to the system, so that the server's memory comes
+back down after many users have left (docs/app.md, "Many sessions").
 """
+import ctypes
+import gc
 import logging
 import subprocess
 import sys
@@ -39,6 +46,25 @@ def _kernel_warmup() -> None:
         log.exception("starting the kernel warm-up failed")
         return
     proc.wait()
+
+
+def _release_memory() -> None:
+    """Collect the closed session's cycles and hand the freed heap back to the system (glibc)."""
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):   # not glibc: the memory is reused by the next sessions instead
+        pass
+
+
+def on_session_destroyed(session_context) -> None:
+    """After Bokeh destroyed a session: release the memory a moment later, once every session-destroyed
+    callback (the page's own, ``StudyApp._session_destroyed``) has run."""
+    try:
+        from tornado.ioloop import IOLoop
+        IOLoop.current().call_later(1.0, _release_memory)
+    except RuntimeError:           # no event loop (called outside the server)
+        _release_memory()
 
 
 def on_server_loaded(server_context) -> None:

@@ -1046,6 +1046,9 @@ class Study(param.Parameterized):
         self._dispatch = None
         self._df_ref = None
         self._sweep_points = []
+        # nothing reacts to this study any more (the page's views, the URL); then the results go, silently
+        self.param.watchers.clear()
+        self.param.update(lco=None, flutter_nominal=None, flutter_free=None, df_curve=None, sweep=[], busy=[])
         if self._registry is not _models:    # a session's registry: its id may be reused by another
             _BUILT.difference_update([k for k in list(_BUILT) if k[0] == id(self._registry)])
 
