@@ -17,6 +17,7 @@ import inspect
 import io
 import json
 import logging
+import weakref
 
 import holoviews as hv
 import numpy as np
@@ -312,14 +313,21 @@ class StudyApp(pn.viewable.Viewer):
         self.flutter_pane.object = (vg + vf).cols(1).opts(shared_axes=True)
 
     def _span_hook(self, key):
+        # a weak reference to the page: HoloViews keeps the options, and so this hook, in its process-wide
+        # option store, which must not keep a closed session's page (and all its data) alive
+        page = weakref.ref(self)
+
         def hook(plot, element):
+            app = page()
+            if app is None:
+                return
             fig = plot.state
-            span = self._spans.get(key)
+            span = app._spans.get(key)
             if span is None or span not in fig.center:
-                span = Span(location=_speed(self.study.lco), dimension="height", line_color="#ff7f0e",
+                span = Span(location=_speed(app.study.lco), dimension="height", line_color="#ff7f0e",
                             line_width=2, name=f"current_speed_{key}")
                 fig.add_layout(span)
-                self._spans[key] = span
+                app._spans[key] = span
         return hook
 
     def _move_speed_markers(self, speed_m_s):
