@@ -3,7 +3,8 @@ covers another plot's frame — at 1366×768 and 1920×1080, on the default (air
 
 The boxes come from the page's Bokeh views (:data:`freeplay_app.page_probes.PLOT_BOXES_JS`: each plot's
 frame from its ``frame_view.bbox`` on its canvas, each legend from its DOM element, in page pixels).
-Screenshots: build/app_layout_<page>_<width>x<height>.png.
+Screenshots: build/app_layout_<page>_<width>x<height>.png (the viewport) and ..._full.png (the whole page
+at the same width).
 """
 from __future__ import annotations
 
@@ -80,8 +81,12 @@ def test_no_plot_or_legend_covers_another_plot(served_app, browser, name, query,
             prev = boxes
             time.sleep(2.0)
         page.screenshot(path=str(BUILD / f"app_layout_{name}_{width}x{height}.png"), full_page=True)
+        bad = layout_violations(boxes) if boxes is not None else []
+        # the main area scrolls inside the page: a second screenshot of the whole page at the same width
+        page.set_viewport_size({"width": width, "height": 3400})
+        time.sleep(2.0)
+        page.screenshot(path=str(BUILD / f"app_layout_{name}_{width}x{height}_full.png"), full_page=True)
         assert boxes is not None and len(boxes["frames"]) >= 5, boxes     # run, phase, DF, V-g, V-f at least
-        bad = layout_violations(boxes)
         assert not bad, "\n".join(bad)
     finally:
         page.close()
