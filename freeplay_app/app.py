@@ -17,6 +17,7 @@ import inspect
 import io
 import json
 import logging
+import weakref
 
 import holoviews as hv
 import numpy as np
@@ -27,7 +28,7 @@ from panel.io.state import set_curdoc
 
 from . import export, plots
 from .importer import ImportPanel, SessionRegistry
-from .cards import result_card
+from .cards import flutter_card, result_card
 from .core.case import SURFACE_ALL
 from .study import APP_DEFAULT, ELEMENT_KINDS, INPUT_PARAMETERS, Study
 from .compare_view import ComparisonView
@@ -95,6 +96,17 @@ def _card_html(card: dict) -> str:
             f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
 
 
+def _flutter_card_html(card: dict) -> str:
+    """The flutter summary (:func:`freeplay_app.cards.flutter_card`) as a card like the results card."""
+    key = card.get("status_key", "")
+    cls = {"flutters": "fp-diverges", "free-flutters": "fp-lco", "stable": "fp-decays"}.get(key, "fp-none")
+    body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
+                   for k, v in card["rows"])
+    return (f'<div class="fp-card fp-flutter-summary" data-status="{html.escape(key)}">'
+            f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>'
+            f'<div class="fp-why">{html.escape(card["explanation"])}</div><table>{body}</table></div>')
+
+
 class StudyApp(pn.viewable.Viewer):
     """One session's study page.
 
@@ -144,6 +156,26 @@ class StudyApp(pn.viewable.Viewer):
             loc.sync(s, {p: p for p in URL_PARAMETERS}, on_error=lambda bad: s.apply(**bad))
             loc.param.watch(self._complete_url, "search")
         pn.state.onload(self._loaded)
+        if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
+            pn.state.curdoc.on_session_destroyed(self._session_destroyed)
+
+    def _session_destroyed(self, session_context) -> None:
+        """Free this session's state when its browser session ends (Bokeh calls it after the
+        unused-session lifetime): stop the study (work in flight finishes into nothing), cancel the
+        session's background tasks, stop its periodic callbacks and let go of every result, so
+        that nothing shared (caches, workers, callbacks) refers to the closed document."""
+        try:
+            self.study.close()
+            self.limits_view.close()
+            self.compare_view.close()
+            self.envelope_view.close()
+            for pipe in (self.lco_pipe, self.flutter_pipe, self.df_pipe, self.sweep_pipe):
+                pipe.clear()
+                with param.edit_constant(pipe):
+                    pipe.data = None
+            self._location = None
+        except Exception:          # cleaning up must never raise into Bokeh's session teardown
+            log.exception("freeing a closed session failed")
 
     # ------------------------------------------------------------ widgets
     def _build_widgets(self) -> None:
@@ -217,6 +249,7 @@ class StudyApp(pn.viewable.Viewer):
                                                height=14, css_classes=["fp-progress"])
         self.df_header = pn.pane.Markdown("### Describing function vs time domain", margin=(0, 10))
         self.flutter_header = pn.pane.Markdown("### Flutter (p-k)", margin=(0, 10))
+        self.flutter_card = pn.pane.HTML("", stylesheets=[CARD_CSS], css_classes=["fp-flutter-card"], width=560)
         self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
                                           css_classes=["fp-progress-text"])
         self.limits_view = LimitsView(self.study)
@@ -295,14 +328,21 @@ class StudyApp(pn.viewable.Viewer):
         self.flutter_pane.object = (vg + vf).cols(1).opts(shared_axes=True)
 
     def _span_hook(self, key):
+        # a weak reference to the page: HoloViews keeps the options, and so this hook, in its process-wide
+        # option store, which must not keep a closed session's page (and all its data) alive
+        page = weakref.ref(self)
+
         def hook(plot, element):
+            app = page()
+            if app is None:
+                return
             fig = plot.state
-            span = self._spans.get(key)
+            span = app._spans.get(key)
             if span is None or span not in fig.center:
-                span = Span(location=_speed(self.study.lco), dimension="height", line_color="#ff7f0e",
+                span = Span(location=_speed(app.study.lco), dimension="height", line_color="#ff7f0e",
                             line_width=2, name=f"current_speed_{key}")
                 fig.add_layout(span)
-                self._spans[key] = span
+                app._spans[key] = span
         return hook
 
     def _move_speed_markers(self, speed_m_s):
@@ -342,22 +382,15 @@ class StudyApp(pn.viewable.Viewer):
     def _update_headers(self):
         s = self.study
         aircraft = s.info is not None and s.info.aircraft
+        self.flutter_card.object = _flutter_card_html(flutter_card(s.flutter_nominal, s.flutter_free))
         if aircraft:
-            def speed(st):
-                mf = getattr(st, "matched", None)
-                vf = None if mf is None else mf.flutter_speed_m_s
-                return "—" if mf is None else ("none up to 2 × matched" if vf is None else f"{vf:.1f} m/s")
-            mf = getattr(s.flutter_free, "matched", None)
-            where = "" if mf is None else f", ρ = {mf.density_kg_m3:.3f} kg/m³, matched V = {mf.speed_m_s:.1f} m/s"
-            self.flutter_header.object = (f"#### Flutter (p-k at {s.altitude_ft:g} ft{where}): nominal "
-                                          f"{speed(s.flutter_nominal)}; {s.surface} free {speed(s.flutter_free)}")
+            self.flutter_header.object = f"### Flutter (p-k, matched point at {s.altitude_ft:,.0f} ft)"
             c = s.df_curve
             self.df_header.object = (
                 f"#### LCO amplitude across Mach at {s.altitude_ft:g} ft: describing function vs time domain"
                 + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
             return
-        self.flutter_header.object = "### Flutter (p-k): " + plots.flutter_speeds_text(s.flutter_nominal,
-                                                                                       s.flutter_free)
+        self.flutter_header.object = "### Flutter (p-k)"
         c = s.df_curve
         self.df_header.object = ("### LCO amplitude: describing function vs time domain"
                                  + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
@@ -504,8 +537,8 @@ class StudyApp(pn.viewable.Viewer):
         return pn.Column(intro, self.alert, self.note, top, self.motion_card,
                          "### Phase portraits (converged window)", self.phase_pane,
                          self.df_header, self.progress_text, self.progress, self.df_pane,
-                         self.flutter_header, self.flutter_pane, self.limits_card, self.compare_card,
-                         sizing_mode="stretch_width")
+                         self.flutter_header, self.flutter_card, self.flutter_pane, self.limits_card,
+                         self.compare_card, sizing_mode="stretch_width")
 
     def _on_section(self, *_):
         """The comparison and the motion compute only while their section is open."""
@@ -546,14 +579,24 @@ def _session_dispatcher(doc):
     """``dispatch`` for a session's study: coroutine functions via ``pn.state.execute`` (background
     work), plain functions as document-locked next-tick callbacks of the session's document."""
     def dispatch(fn):
+        if doc is not None and _session_gone(doc):
+            return None                  # the session ended: nothing runs for its document any more
         if inspect.iscoroutinefunction(fn) or doc is None or doc.session_context is None:
             return pn.state.execute(fn)
 
         def locked():
+            if _session_gone(doc):
+                return
             with set_curdoc(doc):
                 fn()
         doc.add_next_tick_callback(locked)
     return dispatch
+
+
+def _session_gone(doc) -> bool:
+    """True once Bokeh destroyed the session of ``doc`` (its roots are deleted then)."""
+    ctx = doc.session_context
+    return not hasattr(doc, "_roots") or (ctx is not None and getattr(ctx, "destroyed", False))
 
 
 def _batch():
