@@ -12,7 +12,7 @@ from solver.pk import pk_flutter
 from solver.rfa import RationalAero, default_lag_roots, fit_roger
 from solver.rfa_gate import RfaCheck, RfaGateError, gate_fit
 from solver.rfa_minstate import MinimumStateRFA, _evaluate, fit_minimum_state, minimum_state_max_states
-from solver.rfa_select import candidate_plan, select_fit
+from solver.rfa_select import BAND_RATIO, BAND_WEIGHT, candidate_plan, flutter_band_weights, select_fit
 from solver.statespace import assemble_state_space
 from solver.study import checked_rfa, prepare_rfa, rfa_check
 
@@ -140,7 +140,10 @@ def test_auto_fit_chooses_the_fewest_states_that_pass(airfoil):
     fit, chk = select_fit(bad, 0.0)
     plan = candidate_plan(bad.n_modes, bad.gaf.k)
     assert [p[0] for p in plan] == sorted(p[0] for p in plan)
-    if chk.passed:
+    if chk.passed and chk.method == "roger-flutter-band":
+        # the second family is tried only after every candidate of the plan failed
+        assert [(t["method"], t["n_lags"]) for t in chk.tried[:len(plan)]] == [(p[1], p[2]) for p in plan]
+    elif chk.passed:
         # every candidate before the chosen one (fewer or as many states) was tried and failed
         nt = len(chk.tried)
         assert [(t["method"], t["n_lags"]) for t in chk.tried] == [(p[1], p[2]) for p in plan[:nt]]
@@ -229,3 +232,32 @@ def test_pk_grid_artefacts_are_dropped(airfoil):
     assert art.crossing_speeds_m_s.size == ref.crossing_speeds_m_s.size
     chk = gate_fit(airfoil, fit, speeds=coarse, element_ratios=(), pk_solver=blip)
     assert chk.cases[0].pk_unconfirmed_m_s and chk.cases[0].pk_speed_m_s == pytest.approx(ref.flutter_speed_m_s)
+
+
+def test_flutter_band_weights():
+    """A0 = Q(0) (k = 0 weighted 1e4) and the tabulated k within BAND_RATIO of the flutter k weighted BAND_WEIGHT."""
+    k = np.array([0.0, 0.1, 0.5, 0.8, 1.0, 1.4, 2.0, 3.0])
+    q = np.ones((k.size, 2, 2), complex) * (1 + k)[:, None, None]
+    w = flutter_band_weights(k, q, [1.08, 1.38])
+    base = 1.0 / (1 + k)
+    inband = (k >= 1.08 / BAND_RATIO) & (k <= 1.38 * BAND_RATIO)
+    assert inband.tolist() == [False, False, False, True, True, True, True, False]
+    np.testing.assert_allclose(w, base * np.where(k == 0, 1e4, 1.0) * np.where(inband, BAND_WEIGHT, 1.0))
+    fit = fit_roger(k, q, [0.3, 0.9], 1.0, weights=w)
+    np.testing.assert_allclose(fit.coeffs[0], q[0].real, rtol=1e-6)         # A0 = Q(0)
+    for bad in ([], [0.0], [np.nan]):
+        with pytest.raises(ValueError, match="flutter_k"):
+            flutter_band_weights(k, q, bad)
+
+
+def test_flutter_band_family_only_after_the_plan_fails(airfoil):
+    """When no candidate of the plan passes, the "roger-flutter-band" fits are tried (fewest lags first) and
+    listed; when one of the plan passes, they are not."""
+    bad = _delayed_table(airfoil)
+    fit, chk = select_fit(bad, 0.0, roger_lags=(2,), minstate_states=(2,))
+    names = [(t["method"], t["n_lags"]) for t in chk.tried]
+    assert ("roger-flutter-band", 2) in names or (chk.passed and chk.method == "roger-flutter-band")
+    assert names[:1] == [("minimum-state", 2)]
+    fit, chk = select_fit(bad, 0.0, roger_lags=(2, 3), minstate_states=(2, 3))
+    assert chk.passed and chk.method != "roger-flutter-band"
+    assert all(t["method"] != "roger-flutter-band" for t in chk.tried)
