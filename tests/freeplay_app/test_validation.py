@@ -23,13 +23,10 @@ KNOWN_GAPS = {
     # the structure updated to the FE frequencies: informative at the transonic points (issue 15: gated at M 0.499
     # and 0.678 only)
     "agard-fsi-updated-0.901", "agard-fsi-updated-0.954",
-    # the RFA gate (issue 15) on the fit the time domain integrates (the gated choice): no fit tried passes at
-    # vla-actuator Mach 0.7 (the best, 5 Roger lags, puts the elevator-at-0.25 flutter 2.2 % early; 7-10 lags
-    # add an unstable real root at 20 m/s; 24 minimum-state states are the table's limit: time-domain runs there
-    # are refused unless --accept-rfa); the BAH import's Mach 0.2 (no time domain: hinge-less) compares a
-    # 0.87 mHz p-k divergence "frequency" with the state space's 0 Hz against the 1 mHz absolute floor
-    # (solver.rfa_gate.FREQUENCY_FLOOR_HZ)
-    "rfa-gate-vla-actuator-0.7", "rfa-gate-bah-0.2",
+    # the RFA gate (issue 15) on the fit the time domain integrates (the gated choice): the BAH import's Mach 0.2
+    # (no time domain: hinge-less) compares a 0.87 mHz p-k divergence "frequency" with the state space's 0 Hz
+    # against the 1 mHz absolute floor (solver.rfa_gate.FREQUENCY_FLOOR_HZ)
+    "rfa-gate-bah-0.2",
 }
 
 
