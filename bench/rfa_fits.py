@@ -193,7 +193,10 @@ def _runs_only(a) -> int:
     for row, el, v, rho, fp, alt in jobs:
         model = models.build_cached(row["model"])
         mach, ch = row["mach"], row["auto"]
-        fit = make_candidate(model, mach, ch["method"], ch["n_lags"])
+        # the "roger-flutter-band" family is weighted on p-k's flutter reduced frequencies (k = π f c / V)
+        kf = [np.pi * c["pk_frequency_hz"] * model.gaf.ref_chord_m / c["pk_speed_m_s"] for c in ch["cases"]
+              if c["pk_speed_m_s"] and c["pk_frequency_hz"]] if ch["method"] == "roger-flutter-band" else None
+        fit = make_candidate(model, mach, ch["method"], ch["n_lags"], flutter_k=kf)
         r = {"model": row["model"], "mach": mach, "altitude_ft": alt, "element": el, "speed_m_s": v,
              "duration_s": a.duration,
              "default": _time_run(model, v, mach, el, prepare_rfa(model, mach), a.duration, rho, fp),
