@@ -50,8 +50,10 @@ HINGE_SIGNATURE_JS = """() => {
     if (m.data === undefined || m.selected === undefined) continue;
     const h = m.data['hinge'];
     if (h === undefined || m.data['time'] === undefined) continue;
-    let s = 0; for (let i = 0; i < h.length; i++) s += Number(h[i]) * ((i % 7) + 1);
-    return h.length + ':' + s.toPrecision(12);
+    const flat = [];          // one array per drawn surface (a multi-line source), or one flat column
+    for (const x of h) { if (x !== null && typeof x === 'object' && x.length !== undefined) { for (const y of x) flat.push(Number(y)); } else flat.push(Number(x)); }
+    let s = 0; for (let i = 0; i < flat.length; i++) s += flat[i] * ((i % 7) + 1);
+    return flat.length + ':' + s.toPrecision(12);
   }
   return null;
 }"""

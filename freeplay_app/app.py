@@ -7,8 +7,10 @@ Each browser session builds its own (``freeplay_app/main.py`` calls
 parameters (``from_param``), so the same study can be driven from a notebook
 or a test; this module contains no numerics.
 
-The plots are HoloViews ``DynamicMap`` s fed by ``Pipe`` streams: a new
-result updates the data of the existing Bokeh figures in place.
+The study's plots are Bokeh figures built once per session
+(:class:`freeplay_app.figures.StudyFigures`): a new result replaces the data of
+their column data sources in place, so the page receives one small patch per
+result and never a new figure.
 """
 from __future__ import annotations
 
@@ -22,10 +24,10 @@ import holoviews as hv
 import numpy as np
 import panel as pn
 import param
-from bokeh.models import Span
 from panel.io.state import set_curdoc
 
 from . import export, plots
+from .figures import StudyFigures
 from .importer import ImportPanel, SessionRegistry
 from .cards import result_card
 from .core.case import SURFACE_ALL
@@ -223,86 +225,38 @@ class StudyApp(pn.viewable.Viewer):
             return None
         return list(lco.result.element_names) if self.study.surface == SURFACE_ALL else [lco.element]
 
-    def _run_key(self, lco):
-        """What fixes the layout of the run plots (number of curves); None: keep the current one."""
-        if lco is None:
-            return None
-        return (len(self._shown_elements(lco)), len(lco.acceleration_outputs))
-
-    def _flutter_key(self):
-        f, z = self.study.flutter_nominal, self.study.flutter_free
-        if f is None:
-            return None
-        labels = lambda st: tuple(st.pk.mode_labels[j] for j in plots.shown_branches(st))  # noqa: E731
-        return labels(f) + (() if z is None else labels(z))
-
     def _build_plots(self) -> None:
-        """Create the pipes and every plot pane (once per session)."""
+        """Create the figures and their panes once per session; results only replace their data
+        (:class:`freeplay_app.figures.StudyFigures`)."""
         s = self.study
-        self.lco_pipe = hv.streams.Pipe(data=s.lco, rename={"data": "lco"})
-        self.flutter_pipe = hv.streams.Pipe(data=(s.flutter_nominal, s.flutter_free), rename={"data": "flutter"})
-        self.df_pipe = hv.streams.Pipe(data=s.df_curve, rename={"data": "df"})
-        self.sweep_pipe = hv.streams.Pipe(data=list(s.sweep), rename={"data": "sweep"})
-        current = _dmap(plots.current_point_plot, self.lco_pipe)
-        # the layers that follow the current run are separate DynamicMaps, so that a new run
-        # redraws only them (and not the describing-function or p-k curves)
-        df_obj = (_dmap(lambda df, sweep, flutter: plots.df_background(df, sweep, flutter[0]).opts(*plots.df_options()),
-                        self.df_pipe, self.sweep_pipe, self.flutter_pipe) * current).opts(plots.df_options()[-1])
-        kw = dict(sizing_mode="stretch_width", linked_axes=False)
-        self.time_pane = pn.pane.HoloViews(None, css_classes=["fp-time"], min_height=540, **kw)
-        self.phase_pane = pn.pane.HoloViews(None, css_classes=["fp-phase"], min_height=280, **kw)
-        self.df_pane = pn.pane.HoloViews(df_obj, css_classes=["fp-df"], min_height=340, **kw)
-        self.flutter_pane = pn.pane.HoloViews(None, css_classes=["fp-flutter"], min_height=540, **kw)
-        self._build_run_plots()
-        self._build_flutter_plots()
+        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False)
+        kw = dict(sizing_mode="stretch_width")
+        self.time_pane = pn.Column(pn.pane.Bokeh(figs.hinge_fig, **kw), pn.pane.Bokeh(figs.acc_fig, **kw),
+                                   css_classes=["fp-time"], min_height=540, **kw)
+        self.phase_pane = pn.Row(pn.pane.Bokeh(figs.hinge_phase_fig, **kw), pn.pane.Bokeh(figs.acc_phase_fig, **kw),
+                                 css_classes=["fp-phase"], min_height=280, **kw)
+        self.df_pane = pn.pane.Bokeh(figs.df_fig, css_classes=["fp-df"], min_height=340, **kw)
+        self.w_all_modes = pn.widgets.Checkbox(label="all modes (V-g/V-f: every branch, not only the key ones)",
+                                               value=False, css_classes=["fp-all-modes"])
+        self.w_all_modes.param.watch(lambda e: self.figures.set_all_modes(e.new), "value")
+        self.flutter_pane = pn.Column(self.w_all_modes, pn.pane.Bokeh(figs.vg_fig, **kw),
+                                      pn.pane.Bokeh(figs.vf_fig, **kw), css_classes=["fp-flutter"], min_height=540,
+                                      **kw)
+        figs.set_run(s.lco, self._shown_elements(s.lco))
+        figs.set_df(s.df_curve)
+        figs.set_sweep(s.sweep)
+        figs.set_flutter(s.flutter_nominal, s.flutter_free)
 
-    def _build_run_plots(self) -> None:
-        """(Re)build the time-history and phase-portrait panes for the current number of curves."""
-        self._run_layout = self._run_key(self.study.lco)
-        shown = self._shown_elements
-        time_obj = (_dmap(lambda lco: plots.hinge_plot(lco, shown(lco)), self.lco_pipe)
-                    + _dmap(plots.acceleration_plot, self.lco_pipe)).cols(1).opts(shared_axes=True)
-        phase_obj = (_dmap(plots.hinge_phase_plot, self.lco_pipe)
-                     + _dmap(plots.acceleration_phase_plot, self.lco_pipe)).cols(2).opts(shared_axes=False)
-        self.time_pane.object = time_obj
-        self.phase_pane.object = phase_obj
-
-    def _build_flutter_plots(self) -> None:
-        """(Re)build the V-g / V-f pane for the current number of modes."""
-        self._flutter_layout = self._flutter_key()
-        # the current airspeed on V-g and V-f is a Bokeh Span moved directly (see _move_speed_markers):
-        # redrawing the p-k overlays through HoloViews for every run costs ~0.1 s
-        self._spans = {}
-        vg = _dmap(lambda flutter: plots.vg_background(*flutter).opts(
-            *plots.flutter_options("g"), hv.opts.Overlay(hooks=[self._span_hook("g")])), self.flutter_pipe)
-        vf = _dmap(lambda flutter: plots.vf_background(*flutter).opts(
-            *plots.flutter_options("f"), hv.opts.Overlay(hooks=[self._span_hook("f")])), self.flutter_pipe)
-        self.flutter_pane.object = (vg + vf).cols(1).opts(shared_axes=True)
-
-    def _span_hook(self, key):
-        def hook(plot, element):
-            fig = plot.state
-            span = self._spans.get(key)
-            if span is None or span not in fig.center:
-                span = Span(location=_speed(self.study.lco), dimension="height", line_color="#ff7f0e",
-                            line_width=2, name=f"current_speed_{key}")
-                fig.add_layout(span)
-                self._spans[key] = span
-        return hook
-
-    def _move_speed_markers(self, speed_m_s):
-        for span in self._spans.values():
-            if span.location != speed_m_s:
-                span.location = speed_m_s
+    def _model_or_none(self):
+        try:
+            return self.study.model_object
+        except (ValueError, KeyError):
+            return None
 
     # ------------------------------------------------------------ reactions
     def _on_lco(self, *_):
         lco = self.study.lco
-        key = self._run_key(lco)
-        self.lco_pipe.send(lco)
-        if key is not None and key != self._run_layout:
-            self._build_run_plots()
-        self._move_speed_markers(_speed(lco))
+        self.figures.set_run(lco, self._shown_elements(lco))
         self._update_card()
         self._update_filenames()
 
@@ -314,13 +268,8 @@ class StudyApp(pn.viewable.Viewer):
 
     def _on_flutter(self, *_):
         s = self.study
-        key = self._flutter_key()
-        if key is not None and key != self._flutter_layout:
-            with param.edit_constant(self.flutter_pipe):
-                self.flutter_pipe.data = (s.flutter_nominal, s.flutter_free)
-            self._build_flutter_plots()
-        else:
-            self.flutter_pipe.send((s.flutter_nominal, s.flutter_free))
+        self.figures.set_model(self._model_or_none())
+        self.figures.set_flutter(s.flutter_nominal, s.flutter_free)
         self._update_headers()
         self._update_card()
 
@@ -348,14 +297,15 @@ class StudyApp(pn.viewable.Viewer):
                                  + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
 
     def _on_df(self, *_):
-        self.df_pipe.send(self.study.df_curve)
+        self.figures.set_df(self.study.df_curve)
         self._update_headers()
         self._update_card()          # the DF amplitude at the current point beside the time-domain one
 
     def _on_sweep(self, *_):
         s = self.study
-        if self.sweep_pipe.data != s.sweep:
-            self.sweep_pipe.send(list(s.sweep))
+        if getattr(self, "_sweep_shown", None) != s.sweep:
+            self._sweep_shown = list(s.sweep)
+            self.figures.set_sweep(self._sweep_shown)
         total = max(s.sweep_total, 1)
         self.progress.max = total
         self.progress.value = min(s.sweep_done, total)
@@ -433,7 +383,7 @@ class StudyApp(pn.viewable.Viewer):
 
     def _update_card(self):
         s = self.study
-        card = result_card(s.lco, s.flutter_nominal, s.flutter_free)
+        card = result_card(s.lco, s.flutter_nominal, s.flutter_free, df_curve=s.df_curve)
         if s.info is not None and s.info.aircraft and s.lco is not None:
             card["acceleration_rms_g"] = card["acceleration_rms_g"] + " (pilot seat)"
         self.card.object = _card_html(card)
@@ -521,10 +471,6 @@ def _number(parameter, css: str) -> pn.Row:
     return row
 
 
-def _dmap(fn, *streams) -> hv.DynamicMap:
-    return hv.DynamicMap(fn, streams=list(streams))
-
-
 def _session_dispatcher(doc):
     """``dispatch`` for a session's study: coroutine functions via ``pn.state.execute`` (background
     work), plain functions as document-locked next-tick callbacks of the session's document."""
@@ -542,10 +488,6 @@ def _session_dispatcher(doc):
 def _batch():
     """Hold the document while a result is published: one message, one model-graph recompute."""
     return pn.io.hold(freeze=True)
-
-
-def _speed(lco):
-    return None if lco is None else lco.speed_m_s
 
 
 def create_app(study: Study | None = None) -> pn.template.BaseTemplate:

@@ -1,7 +1,7 @@
 """Exports of a study: CSV time histories, CSV summary, standalone HTML of the plots.
 
-The CSV functions only need NumPy; :func:`plots_html` imports HoloViews and
-Bokeh when called.  Column names carry their units.
+The CSV functions only need NumPy; :func:`plots_html` imports Bokeh when
+called.  Column names carry their units.
 """
 from __future__ import annotations
 
@@ -89,15 +89,18 @@ def summary_csv(lco, flutter_nominal=None, flutter_free=None, settings: dict | N
 
 def plots_html(lco, flutter_nominal=None, flutter_free=None, df_curve=None, sweep=None,
                title: str = "Freeplay LCO study") -> str:
-    """Standalone HTML (Bokeh resources inlined, works offline) of every plot of the study."""
-    import holoviews as hv
+    """Standalone HTML (Bokeh resources inlined, works offline) of every plot of the study: the page's
+    figures (:class:`freeplay_app.figures.StudyFigures`), drawn once with these results."""
     from bokeh.embed import file_html
     from bokeh.resources import INLINE
 
-    from . import plots
-    layout = plots.study_layout(lco, flutter_nominal, flutter_free, df_curve, sweep)
-    model = hv.render(layout, backend="bokeh")
-    return file_html(model, INLINE, title)
+    from .figures import StudyFigures
+    figs = StudyFigures(None if lco is None else lco.model)
+    figs.set_run(lco)
+    figs.set_df(df_curve)
+    figs.set_sweep(sweep)
+    figs.set_flutter(flutter_nominal, flutter_free)
+    return file_html(figs.layout(), INLINE, title)
 
 
 def export_filename(lco, what: str, ext: str) -> str:

@@ -4,13 +4,13 @@ from __future__ import annotations
 import csv
 import io
 
-import holoviews as hv
 import numpy as np
 import pytest
 from bokeh.document import Document
-from bokeh.models import ColumnDataSource
+from bokeh.models import ColumnDataSource, Legend
 
-from freeplay_app import export, plots
+from freeplay_app import export, plot_data
+from freeplay_app.figures import StudyFigures
 from freeplay_app.core import envelope
 from freeplay_app.study import Study
 from solver.describing_function import DfPoint
@@ -39,51 +39,60 @@ def test_study_module_does_not_import_panel():
     assert out.stdout.strip() == "[]"
 
 
-@pytest.mark.parametrize("fn", [plots.hinge_plot, plots.acceleration_plot, plots.hinge_phase_plot,
-                                plots.acceleration_phase_plot, plots.current_point_plot, plots.time_layout,
-                                plots.phase_layout])
-def test_run_plots_render_with_and_without_a_result(study, fn):
-    hv.render(fn(None))
-    hv.render(fn(study.lco))
+def _figures(lco=None, study=None, **kw):
+    figs = StudyFigures(None if lco is None else lco.model, **kw)
+    figs.set_run(lco)
+    if study is not None:
+        figs.set_df(study.df_curve)
+        figs.set_sweep(study.sweep)
+        figs.set_flutter(study.flutter_nominal, study.flutter_free)
+    return figs
 
 
-def test_other_plots_render(study):
-    hv.render(plots.df_overlay(study.df_curve, study.sweep, study.lco, study.flutter_nominal))
-    hv.render(plots.df_overlay(None, [], None))
-    hv.render(plots.flutter_layout(study.flutter_nominal, study.flutter_free, 17.0))
-    hv.render(plots.flutter_layout(None, None))
-    hv.render(plots.study_layout(study.lco, study.flutter_nominal, study.flutter_free, study.df_curve, study.sweep))
+def test_figures_render_with_and_without_a_result(study):
+    from bokeh.embed import file_html
+    from bokeh.resources import CDN
+    for figs in (_figures(), _figures(study.lco, study)):
+        assert len(figs.figures) == 7
+        assert file_html(figs.layout(), CDN, "x").lstrip().lower().startswith("<!doctype html>")
 
 
-def test_hinge_plot_is_in_degrees_with_the_band(study):
-    ov = plots.hinge_plot(study.lco)
-    curve = [el for el in ov if isinstance(el, hv.Curve)][0]
-    np.testing.assert_allclose(curve.dimension_values(1), np.rad2deg(study.lco.result.hinge[0]))
-    np.testing.assert_allclose(curve.dimension_values(0), study.lco.result.t)
-    band = [el for el in ov if isinstance(el, hv.HSpan)][0]
-    assert band.data == pytest.approx([-2.12, 2.12])
-    assert curve.kdims[0].unit == "s" and curve.vdims[0].unit == "deg"
+def test_every_title_has_one_size_and_no_legend_is_inside_a_frame(study):
+    figs = _figures(study.lco, study)
+    for f in figs.figures:
+        assert f.title.text_font_size == plot_data.TITLE_SIZE
+        assert not [m for m in f.center if isinstance(m, Legend)]     # legends only in the side panels
 
 
-def test_acceleration_plot_is_labelled_plunge_in_g(study):
-    ov = plots.acceleration_plot(study.lco)
-    curve = [el for el in ov if isinstance(el, hv.Curve)][0]
-    assert "plunge acceleration" in curve.vdims[0].label and curve.vdims[0].unit == "g"
-    np.testing.assert_allclose(curve.dimension_values(1), study.lco.result.output("plunge_acceleration") / 9.80665)
-    lines = sorted(el.data for el in ov if isinstance(el, hv.HLine))
+def test_hinge_figure_is_in_degrees_with_the_band(study):
+    figs = _figures(study.lco)
+    d = figs.hinge_source.data
+    assert len(d["hinge"]) == 1 and d["name"] == ["flap"]
+    np.testing.assert_allclose(d["hinge"][0], np.rad2deg(study.lco.result.hinge[0]))
+    np.testing.assert_allclose(d["time"][0], study.lco.result.t)
+    assert (figs.hinge_band.bottom, figs.hinge_band.top) == pytest.approx((-2.12, 2.12))
+    assert figs.hinge_fig.yaxis[0].axis_label == "hinge rotation δ (deg)"
+    assert figs.hinge_fig.x_range is figs.acc_fig.x_range             # one time axis
+
+
+def test_acceleration_figure_is_labelled_plunge_in_g(study):
+    figs = _figures(study.lco)
+    d = figs.acc_source.data
+    assert "plunge acceleration" in figs.acc_fig.yaxis[0].axis_label and "(g)" in figs.acc_fig.yaxis[0].axis_label
+    np.testing.assert_allclose(d["acceleration"][0], study.lco.result.output("plunge_acceleration") / 9.80665)
+    lines = sorted(s.location for s in figs.acc_lines.values())
     rms = study.lco.metrics.acceleration_rms_g
     assert lines == pytest.approx(sorted([rms, -rms, 0.12, -0.12]))
-    assert "no pilot seat" in plots.acceleration_label(study.lco)
+    assert "no pilot seat" in plot_data.acceleration_label(study.lco)
 
 
 def test_phase_portrait_is_over_the_converged_window(study):
-    ov = plots.hinge_phase_plot(study.lco)
-    curve = [el for el in ov if isinstance(el, hv.Curve)][0]
+    cols = plot_data.hinge_phase_columns(study.lco)
     t = study.lco.result.t
     n = int(np.count_nonzero(t >= study.lco.metrics.window_start_s - 1e-12))
-    assert len(curve) == n
+    assert len(cols["hinge_window"]) == len(cols["hinge_rate"]) == n
     # dδ/dt from the state agrees with the finite difference of δ
-    rate = plots.hinge_rate(study.lco)[0]
+    rate = plot_data.hinge_rate(study.lco)[0]
     fd = np.gradient(study.lco.result.hinge[0], t)
     assert np.max(np.abs(rate[10:-10] - fd[10:-10])) < 0.02 * np.max(np.abs(rate))
 
@@ -92,18 +101,27 @@ def test_df_branches_split_by_stability_and_frequency():
     pts = [DfPoint(1.0, 0.1, 0.04, 5.0, True), DfPoint(2.0, 0.1, 0.045, 5.1, True),
            DfPoint(2.0, 0.2, 0.06, 10.0, True), DfPoint(3.0, 0.2, 0.061, 10.2, True),
            DfPoint(1.0, 0.05, 0.03, 4.8, False), DfPoint(2.0, 0.05, 0.031, 4.9, False)]
-    br = plots.df_branches(DfCurve("flap", 0.037, 1.225, pts))
+    br = plot_data.df_branches(DfCurve("flap", 0.037, 1.225, pts))
     assert [list(v) for v, _ in br["stable"]] == [[1.0, 2.0], [2.0, 3.0]]
     assert [list(v) for v, _ in br["unstable"]] == [[1.0, 2.0]]
     np.testing.assert_allclose(br["stable"][0][1], np.rad2deg([0.04, 0.045]))
-    assert plots.df_branches(None) == {"stable": [], "unstable": []}
+    assert plot_data.df_branches(None) == {"stable": [], "unstable": []}
+    cols = plot_data.df_columns(DfCurve("flap", 0.037, 1.225, pts))["stable"]
+    assert np.isnan(cols["speed"]).sum() == 1 and len(cols["speed"]) == 5       # two branches, one gap
 
 
-def test_sweep_plot_points(study):
-    ov = plots.sweep_plot(study.sweep)
+def test_sweep_points(study):
+    cols = plot_data.sweep_columns(study.sweep)
     shown = [p for p in study.sweep if p.status not in ("diverges", "error")]
-    assert sum(len(el) for el in ov) == len(shown)
-    assert len(plots.sweep_plot([])) == len(plots.SWEEP_CLASSES)     # same layers when empty
+    assert len(cols["speed"]) == len(cols["status"]) == len(shown)
+    assert len(plot_data.sweep_columns([])["speed"]) == 0
+
+
+def test_airfoil_vg_shows_all_of_its_few_modes(study):
+    figs = _figures(study.lco, study)
+    n = len(study.flutter_nominal.pk.mode_labels)
+    assert n <= plot_data.FEW_BRANCHES and len(figs.g_sources["nominal"].data["mode"]) == n
+    assert len(figs.g_sources["nominal_other"].data["mode"]) == 0
 
 
 def test_time_history_csv(study):
@@ -163,19 +181,74 @@ def _sources(model):
     return [m for m in model.references() if isinstance(m, ColumnDataSource)]
 
 
+def _flat(col):
+    return np.concatenate([np.ravel(np.asarray(c, float)) for c in col]) if len(col) else np.zeros(0)
+
+
+def _plot_sources(figs):
+    return {"hinge": (figs.hinge_source, "hinge"), "acceleration": (figs.acc_source, "acceleration"),
+            "hinge phase": (figs.hinge_phase_source, "hinge_rate"), "acceleration phase": (figs.acc_phase_source, "jerk"),
+            "current run": (figs.current_source, "amplitude"), "df": (figs.df_sources["stable"], "amplitude"),
+            "V-g": (figs.g_sources["nominal"], "damping"), "V-f": (figs.f_sources["nominal"], "frequency")}
+
+
+def _snapshot(root, figs):
+    refs = {m.id for m in root.references()}
+    ids = sorted({m.id for f in figs.figures for m in f.references()})     # figures, renderers, sources, ...
+    assert set(ids) <= refs                                                   # all of them in the page
+    data = {k: _flat(src.data[col]).copy() for k, (src, col) in _plot_sources(figs).items()}
+    return ids, data
+
+
 def test_page_updates_plot_data_in_place(app):
+    """A widget change replaces the data of the same Bokeh models: no new figure, renderer or source,
+    and only the run's sources change (the flutter and describing-function ones are not sent again)."""
     s = app.study
-    root = app.__panel__().get_root(Document())
+    doc = Document()
+    root = app.__panel__().get_root(doc)
+    doc.add_root(root)
     hinge = [c for c in _sources(root) if "hinge" in c.data and "time" in c.data]
-    assert len(hinge) == 1 and len(hinge[0].data["hinge"]) == s.lco.result.t.size
-    before = np.array(hinge[0].data["hinge"], copy=True)
-    s.speed_m_s = 10.3
-    after = np.asarray(hinge[0].data["hinge"])
-    assert not np.array_equal(before, after)
-    np.testing.assert_allclose(after, np.rad2deg(s.lco.result.hinge[0]))
-    assert app.lco_pipe.data is s.lco
+    assert len(hinge) == 1 and len(hinge[0].data["hinge"][0]) == s.lco.result.t.size
+    ids0, data0 = _snapshot(root, app.figures)
+    changed = []
+    doc.on_change(lambda event: changed.append(getattr(event, "model", None)))
+    app.w_speed.box.value = 10.3
+    ids1, data1 = _snapshot(root, app.figures)
+    assert ids1 == ids0                                     # the same models: updated, not rebuilt
+    for k in ("hinge", "acceleration", "hinge phase", "acceleration phase", "current run"):
+        assert not np.array_equal(data0[k], data1[k]), k
+    for k in ("df", "V-g", "V-f"):
+        np.testing.assert_array_equal(data0[k], data1[k])
+    sent = {m.id for m in changed if m is not None}
+    assert app.figures.g_sources["nominal"].id not in sent and app.figures.df_sources["stable"].id not in sent
+    assert app.figures.hinge_source.id in sent
+    np.testing.assert_allclose(app.figures.hinge_source.data["hinge"][0], np.rad2deg(s.lco.result.hinge[0]))
     assert "10.300 m/s" in app.card.object
-    assert all(span.location == 10.3 for span in app._spans.values()) and len(app._spans) == 2
+    assert app.figures.g_speed.location == app.figures.f_speed.location == 10.3
+
+
+def test_a_new_model_updates_every_plot_in_place(app):
+    """Another model (new p-k, describing function and run) keeps every figure, source and renderer."""
+    from models import MODELS
+    if "airfoil-conner" not in MODELS:
+        pytest.skip("no second airfoil in the registry")
+    root = app.__panel__().get_root(Document())
+    ids0, data0 = _snapshot(root, app.figures)
+    app.study.model = "airfoil-conner"
+    assert app.study.flutter_nominal is not None and app.study.lco is not None
+    ids1, data1 = _snapshot(root, app.figures)
+    assert ids1 == ids0
+    for k in ("hinge", "acceleration", "V-g", "V-f"):
+        assert not (data0[k].shape == data1[k].shape and np.allclose(data0[k], data1[k], equal_nan=True)), k
+
+
+def test_all_modes_toggle_sends_the_other_branches(app):
+    figs = app.figures
+    assert not figs.all_modes and not figs.g_renderers["nominal_other"].visible
+    app.w_all_modes.value = True
+    assert figs.all_modes and figs.g_renderers["nominal_other"].visible and figs.f_renderers["free_other"].visible
+    app.w_all_modes.value = False
+    assert not figs.g_renderers["nominal_other"].visible
 
 
 def test_page_shows_errors_and_keeps_the_result(app):
