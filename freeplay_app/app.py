@@ -110,6 +110,8 @@ class StudyApp(pn.viewable.Viewer):
             # the default study of the app: the aircraft's elevator at its critical envelope point
             study = Study(registry=SessionRegistry(), dispatch=_session_dispatcher(pn.state.curdoc), defer=True,
                           batch=_batch, **APP_DEFAULT)
+        # the page's own study: the flutter map waits until its first results are on the screen
+        self._defer_map = study is None
         super().__init__(study=study, **params)
         reg = getattr(study, "_registry", None)          # the Nastran import card (freeplay_app/importer.py)
         self.import_panel = ImportPanel(study, reg) if isinstance(reg, SessionRegistry) else None
@@ -168,7 +170,7 @@ class StudyApp(pn.viewable.Viewer):
         self.w_hm_limit = W.FloatInput.from_param(s.param.hinge_moment_limit_nm, sizing_mode="stretch_width",
                                                   css_classes=["fp-hinge-moment-limit"])
         # aircraft: the envelope map (click or drag the point; the zero-stiffness flutter map of the surface)
-        self.envelope_view = EnvelopeView(s)
+        self.envelope_view = EnvelopeView(s, start_map=not self._defer_map)
         self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
 
         self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
@@ -316,6 +318,14 @@ class StudyApp(pn.viewable.Viewer):
         text = f"Time-domain sweep: {s.sweep_done}/{s.sweep_total} {what}" + (" …" if running else " (done)")
         self.progress_text.object = (f'<span class="fp-sweep" data-done="{int(not running)}">'
                                      f'{html.escape(text)}</span>')
+        if not running and s.sweep_total:
+            self._start_map()
+
+    def _start_map(self):
+        """Let the envelope view compute its flutter map (after the study's first results: the map's
+        ~1 s per point must not compete with the first screen and the sweep)."""
+        if not self.envelope_view.start_map:
+            self.envelope_view.start_map = True
 
     def _on_error(self, *_):
         e, n = self.study.error, self.study.note
@@ -390,6 +400,9 @@ class StudyApp(pn.viewable.Viewer):
 
     def _loaded(self):
         self.study.resume()
+        s = self.study
+        if not s.run_sweep or s.info is None or not s.info.element_names:
+            self._start_map()                   # no sweep to wait for
 
     def _complete_url(self, *_):
         """Put every setting in the URL (the browser reports its own, shorter, search on load)."""

@@ -3,10 +3,10 @@
 ``on_server_loaded`` warms the process-wide result caches of
 :mod:`freeplay_app.study` with the app's default study
 (:data:`freeplay_app.study.APP_DEFAULT`, the aircraft's elevator: model
-build, matched-point flutter) on a background thread, so that the first
-browser session finds them ready; its sweep and the flutter map are left to
-the sessions (the two cores are better spent on the first page).  Sessions
-share only these immutable caches.
+build, the run, matched-point flutter, describing function, then the page's
+import and the Mach sweep) on a background thread, so that the first browser
+session finds them ready; the flutter map is left to the sessions (it starts
+once a page has its first results).  Sessions share only these immutable caches.
 
 It also starts ``python -m solver.timedomain.warmup`` in a separate process:
 on a fresh install numba compiles the integrators' kernels there (≈ 14 s,
@@ -24,8 +24,9 @@ log = logging.getLogger("freeplay_app")
 def _warm() -> None:
     try:
         from freeplay_app.study import APP_DEFAULT, Study
-        Study(run_sweep=False, **APP_DEFAULT)   # computes and caches the default case; the object is discarded
-        import freeplay_app.app  # noqa: F401  (HoloViews, Bokeh models: imported before the first session)
+        s = Study(run_sweep=False, **APP_DEFAULT)   # computes and caches the default run, flutter, DF
+        import freeplay_app.app  # noqa: F401  (Panel, Bokeh models: imported before the first session)
+        s.run_sweep = True                          # then its Mach sweep (cached for the sessions)
     except Exception:  # a failed warm-up only costs time: the session computes again
         log.exception("warming the default study failed")
 

@@ -143,6 +143,8 @@ class EnvelopeView(pn.viewable.Viewer):
 
     study = param.ClassSelector(class_=Study, constant=True)
     poll_s = param.Number(0.7, bounds=(0.05, 10))
+    start_map = param.Boolean(True, doc="Compute a surface's flutter map when it is shown (the page sets it "
+                                        "once its study's first results are in: the map waits for the first paint).")
 
     def __init__(self, study: Study, **params):
         super().__init__(study=study, **params)
@@ -170,6 +172,7 @@ class EnvelopeView(pn.viewable.Viewer):
         self.layout = pn.Column(self.pane, self.progress, self.text, sizing_mode="stretch_width", margin=0)
         study.param.watch(self._on_point, ["mach", "altitude_ft"])
         study.param.watch(self._on_surface, ["surface", "info"])
+        self.param.watch(self._on_surface, ["start_map"])
         self._on_surface()
 
     # ------------------------------------------------------------ data
@@ -204,10 +207,10 @@ class EnvelopeView(pn.viewable.Viewer):
         if model is None:
             self._job = None
             return
-        self._job = flutter_map_job(model, self.study.surface, start=True)
+        self._job = flutter_map_job(model, self.study.surface, start=self.start_map)
         self._shown = -1
         self._refresh()
-        if not self._job.done:
+        if not self._job.done and self._job.started:
             self._start_polling()
 
     def _start_polling(self):

@@ -285,8 +285,11 @@ def _lco_job(model, inp: StudyInputs) -> LcoStudy:
 _FLUTTER_CACHE: dict = {}
 _DF_CACHE: dict = {}
 _SWEEP_CACHE: dict = {}
+#: the last few runs of the page (the server's warm-up run serves the first session; going back to a value is free)
+_RUN_CACHE: dict = {}
+_GRID_CACHE: dict = {}
 _CACHE_LOCK = threading.Lock()
-_CACHE_MAX = {"flutter": 32, "df": 32, "sweep": 4000}
+_CACHE_MAX = {"flutter": 32, "df": 32, "sweep": 4000, "run": 4, "grid": 64}
 
 
 def _cached(cache: dict, limit: int, key, model, fn):
@@ -303,10 +306,15 @@ def _cached(cache: dict, limit: int, key, model, fn):
 
 
 def clear_caches() -> None:
-    """Forget the process-wide result caches (flutter, describing function, sweep)."""
+    """Forget the process-wide result caches (runs, flutter, describing function, sweep, sweep grids)."""
     with _CACHE_LOCK:
-        for c in (_FLUTTER_CACHE, _DF_CACHE, _SWEEP_CACHE):
+        for c in (_RUN_CACHE, _FLUTTER_CACHE, _DF_CACHE, _SWEEP_CACHE, _GRID_CACHE):
             c.clear()
+
+
+def _run_job(model, inp: StudyInputs) -> LcoStudy:
+    """The page's time-domain run (:func:`_lco_job`), kept for the last few inputs of the process."""
+    return _cached(_RUN_CACHE, _CACHE_MAX["run"], (id(model), inp.key("lco")), model, lambda: _lco_job(model, inp))
 
 
 def _flutter_job(model, inp: StudyInputs) -> tuple[FlutterStudy, FlutterStudy]:
@@ -865,7 +873,7 @@ class Study(param.Parameterized):
                     # the aircraft: one eigendecomposition per matched point (solver.describing_function)
                     pts = self._df_points(model, inp)
                     return job, inp.key(job), (lambda: _df_job(model, inp, pts))
-                fn = {"lco": _lco_job, "flutter": _aircraft_flutter_job if inp.aircraft else _flutter_job,
+                fn = {"lco": _run_job, "flutter": _aircraft_flutter_job if inp.aircraft else _flutter_job,
                       "df": _df_job}[job]
                 return job, inp.key(job), (lambda fn=fn: fn(model, inp))
         if "sweep" not in jobs or not self.run_sweep:
@@ -882,9 +890,21 @@ class Study(param.Parameterized):
 
     def _df_points(self, model, inp: StudyInputs) -> list:
         """(speed, density, GAF Mach) of the aircraft's DF curve: matched points across Mach at the altitude."""
-        fcs = [env.flight_condition(model, mach=m, altitude_ft=inp.altitude_ft, atmosphere=self._atmosphere)
-               for m in aircraft_sweep_machs(model, inp.altitude_ft, AIRCRAFT_DF_POINTS)]
-        return [(fc.speed_m_s, fc.density_kg_m3, fc.mach) for fc in fcs]
+        return self._matched_grid(model, inp.altitude_ft, AIRCRAFT_DF_POINTS, with_density=True)
+
+    def _matched_grid(self, model, altitude_ft: float, n: int, with_density: bool = False):
+        """Matched points across the envelope's Mach range at ``altitude_ft``: (speeds [m/s], GAF Machs), or
+        [(speed, density [kg/m³], GAF Mach)] with ``with_density``; cached per model, altitude and ``n``
+        (a freeplay change starts a new sweep on the same grid)."""
+        key = (id(model), id(self._atmosphere), float(altitude_ft), int(n))
+        def fn():
+            fcs = [env.flight_condition(model, mach=m, altitude_ft=altitude_ft, atmosphere=self._atmosphere)
+                   for m in aircraft_sweep_machs(model, altitude_ft, n)]
+            return tuple((fc.speed_m_s, fc.density_kg_m3, fc.mach) for fc in fcs)
+        pts = _cached(_GRID_CACHE, _CACHE_MAX["grid"], key, model, fn)
+        if with_density:
+            return [tuple(p) for p in pts]
+        return [p[0] for p in pts], [p[2] for p in pts]
 
     def _sync_sweep_state(self) -> None:
         """Start a new sweep (empty, progress 0) when the inputs it depends on changed."""
@@ -897,11 +917,9 @@ class Study(param.Parameterized):
             self._sweep_gaf_machs = []
             if inp.aircraft:
                 # the aircraft: matched points across the envelope's Mach range at the current altitude
-                model = self.model_object
-                fcs = [env.flight_condition(model, mach=m, altitude_ft=inp.altitude_ft, atmosphere=self._atmosphere)
-                       for m in aircraft_sweep_machs(model, inp.altitude_ft, inp.sweep_points)]
-                self._sweep_speeds = np.array([fc.speed_m_s for fc in fcs])
-                self._sweep_gaf_machs = [fc.mach for fc in fcs]
+                speeds, machs = self._matched_grid(self.model_object, inp.altitude_ft, inp.sweep_points)
+                self._sweep_speeds = np.array(speeds)
+                self._sweep_gaf_machs = list(machs)
             else:
                 self._sweep_speeds = sweep_speeds(self.info.speed_range_m_s, inp.sweep_points)
             self._sweep_points = []
