@@ -19,6 +19,7 @@ Measurements (each printed with the load average ``/proc/loadavg`` beside it —
     plot that the change concerns has new data in the page (hinge, acceleration, both phase portraits,
     and for a freeplay change the describing-function overlay), p50/p95, with the websocket bytes the
     page received per change.
+  ``cold_start_server_cpu_s`` is the server process's CPU time until then (a figure the load bends less).
 * **import**: ``python -c "import freeplay_app.app"`` in a fresh process (a part of the cold start).
 
 Goals (issue 17, on a quiet machine): change p95 ≤ 1.0 s aircraft, ≤ 0.3 s airfoil; first screen ≤ 3 s;
@@ -110,6 +111,16 @@ RUN_PLOTTED_JS = """() => {
 def load() -> str:
     """The load average (1, 5, 15 min) as text."""
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def process_cpu_s(pid: int) -> float | None:
+    """CPU time [s] of process ``pid`` and its reaped children (``/proc/<pid>/stat``): less sensitive to the
+    machine's load than a wall time."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return sum(int(x) for x in fields[11:15]) / os.sysconf("SC_CLK_TCK")
 
 
 def free_port() -> int:
@@ -259,6 +270,7 @@ def bench_browser(n_aircraft: int, n_airfoil: int, root: Path = ROOT) -> dict:
             page.goto(url, timeout=300_000)
             page.wait_for_function(COMPLETE_JS, timeout=600_000, polling=50)
             out["cold_start_s"] = time.perf_counter() - t0
+            out["cold_start_server_cpu_s"] = process_cpu_s(server.pid)
             out["cold_start_load_average"] = f"{load0} (start), {load()} (end)"
             page.close()
             for which, query, selector, values, keys in (
@@ -336,11 +348,14 @@ def _goal(value, goal) -> str:
 
 def report(r: dict, base: dict | None) -> None:
     def ratio(get):
+        """The baseline's figure and baseline / now (``get`` reads the same figure from either result)."""
+        if not base:
+            return ""
         try:
             a, b = get(r), get(base)
-            return f"  [baseline {b:.3g}, ×{b / a:.1f} faster]" if base and a else ""
-        except (KeyError, TypeError, ZeroDivisionError):
+        except (KeyError, TypeError):
             return ""
+        return f"  [baseline {b:.3g}" + (f", baseline/now {b / a:.2g}]" if a else "]")
     print(f"import freeplay_app.app: {r['import']['import_app_s']:.2f} s{ratio(lambda x: x['import']['import_app_s'])}"
           f"  (load {r['import']['load_average']})")
     for which in ("aircraft", "airfoil"):
@@ -356,6 +371,9 @@ def report(r: dict, base: dict | None) -> None:
     if b:
         print(f"cold start of panel serve to the complete default page: {_goal(b['cold_start_s'], GOALS['cold_start_s'])}"
               f"{ratio(lambda x: x['browser']['cold_start_s'])}  (load {b['cold_start_load_average']})")
+        if b.get("cold_start_server_cpu_s") is not None:
+            print(f"  server CPU time until then: {b['cold_start_server_cpu_s']:.2f} s"
+                  f"{ratio(lambda x: x['browser']['cold_start_server_cpu_s'])}")
         for which in ("aircraft", "airfoil"):
             if which not in b:
                 continue

@@ -217,7 +217,8 @@ class StudyApp(pn.viewable.Viewer):
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
         self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
-        self.compare_card = pn.Card(self.compare_view, title="Bush vs actuator", collapsed=True,
+        # its plots are sent to the page when the section is first opened (not with the first screen)
+        self.compare_card = pn.Card(title="Bush vs actuator", collapsed=True,
                                     sizing_mode="stretch_width", css_classes=["fp-compare-card"])
 
     # ------------------------------------------------------------ plots
@@ -455,7 +456,9 @@ class StudyApp(pn.viewable.Viewer):
                          sizing_mode="stretch_width")
 
     def _on_section(self, *_):
-        """The comparison computes only while its section is open."""
+        """The comparison is drawn when its section is first opened and computes only while it is open."""
+        if not self.compare_card.collapsed and not len(self.compare_card):
+            self.compare_card.objects = [self.compare_view]
         self.compare_view.active = not self.compare_card.collapsed
 
     def template(self) -> pn.template.BaseTemplate:

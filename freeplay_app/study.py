@@ -292,16 +292,33 @@ _CACHE_LOCK = threading.Lock()
 _CACHE_MAX = {"flutter": 32, "df": 32, "sweep": 4000, "run": 4, "grid": 64}
 
 
+#: (cache, key) → Event of the computations in progress: a second caller waits for the first one's
+#: result instead of computing it again (the server's warm-up and the first session start together)
+_INFLIGHT: dict = {}
+
+
 def _cached(cache: dict, limit: int, key, model, fn):
-    with _CACHE_LOCK:
-        hit = cache.get(key)
-    if hit is not None and hit[0] is model:
-        return hit[1]
-    value = fn()
-    with _CACHE_LOCK:
-        if len(cache) >= limit:
-            cache.clear()
-        cache[key] = (model, value)
+    slot = (id(cache), key)
+    while True:
+        with _CACHE_LOCK:
+            hit = cache.get(key)
+            if hit is not None and hit[0] is model:
+                return hit[1]
+            busy = _INFLIGHT.get(slot)
+            if busy is None:
+                busy = _INFLIGHT[slot] = threading.Event()
+                break
+        busy.wait()          # then look again (if that computation failed, this caller computes)
+    try:
+        value = fn()
+        with _CACHE_LOCK:
+            if len(cache) >= limit:
+                cache.clear()
+            cache[key] = (model, value)
+    finally:
+        with _CACHE_LOCK:
+            _INFLIGHT.pop(slot, None)
+        busy.set()
     return value
 
 

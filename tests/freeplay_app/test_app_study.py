@@ -371,3 +371,29 @@ def test_card_shows_the_df_amplitude_beside_the_time_domain_one():
     stable = [np.rad2deg(p.amplitude_rad) for p in s.df_curve.points if p.speed_m_s == v and p.stable]
     assert stable and card["df_amplitude_deg"].startswith(f"{stable[0]:.3f}")
     assert df_amplitude_text(None, 10.0) == "" and df_amplitude_text(s.df_curve, 1e4) == ""
+
+
+def test_a_result_being_computed_is_not_computed_again_by_a_second_caller():
+    """The server's warm-up and the first session ask for the same result at once: it is computed once."""
+    import threading
+    from freeplay_app import study as study_module
+    cache, calls, started, release = {}, [], threading.Event(), threading.Event()
+    model = object()
+
+    def fn():
+        calls.append(1)
+        started.set()
+        release.wait(30)
+        return "value"
+
+    out = []
+    first = threading.Thread(target=lambda: out.append(study_module._cached(cache, 4, "k", model, fn)))
+    first.start()
+    assert started.wait(30)
+    second = threading.Thread(target=lambda: out.append(study_module._cached(cache, 4, "k", model, fn)))
+    second.start()
+    second.join(0.5)                     # (time for it to reach the cache: it then waits, not computes)
+    release.set()
+    first.join(30)
+    second.join(30)
+    assert out == ["value", "value"] and len(calls) == 1
