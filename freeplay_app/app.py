@@ -238,7 +238,8 @@ class StudyApp(pn.viewable.Viewer):
                                    css_classes=["fp-time"], min_height=540, **kw)
         self.phase_pane = pn.Row(pn.pane.Bokeh(figs.hinge_phase_fig, **kw), pn.pane.Bokeh(figs.acc_phase_fig, **kw),
                                  css_classes=["fp-phase"], min_height=280, **kw)
-        self.df_pane = pn.pane.Bokeh(figs.df_fig, css_classes=["fp-df"], min_height=340, **kw)
+        # (a loading indicator goes on the layouts: on a Bokeh pane itself Panel 1.9 fails to set it)
+        self.df_pane = pn.Column(pn.pane.Bokeh(figs.df_fig, **kw), css_classes=["fp-df"], min_height=340, **kw)
         self.w_all_modes = pn.widgets.Checkbox(label="all modes (V-g/V-f: every branch, not only the key ones)",
                                                value=False, css_classes=["fp-all-modes"])
         self.w_all_modes.param.watch(lambda e: self.figures.set_all_modes(e.new), "value")

@@ -31,9 +31,13 @@ SOURCES_JS = """() => {
     const cols = {};
     for (const [k, v] of Object.entries(m.data)) {
       if (v == null || typeof v.length !== 'number' || typeof v === 'string') continue;
-      let s = 0, n = 0;
-      for (let i = 0; i < v.length; i++) { const x = Number(v[i]); if (Number.isFinite(x)) { s += x * ((i % 7) + 1); n++; } }
-      cols[k] = [v.length, n, s];
+      let s = 0, n = 0, len = 0;          // a multi-line column (one array per line) counts its values
+      const add = (y) => { const x = Number(y); if (Number.isFinite(x)) { s += x * ((len % 7) + 1); n++; } len++; };
+      for (let i = 0; i < v.length; i++) {
+        const x = v[i];
+        if (x !== null && typeof x === 'object' && typeof x.length === 'number') { for (const y of x) add(y); } else add(x);
+      }
+      cols[k] = [len, n, s];
     }
     (out[key] = out[key] || []).push(cols);
   }
@@ -83,9 +87,14 @@ def type_into(page, css: str, value: str) -> None:
     box.press("Enter")
 
 
+def with_columns(sources: dict, *cols) -> list:
+    """The sources (column → [length, finite, sum]) that have every column of ``cols``."""
+    return [c for key, group in sources.items() if set(cols) <= set(key.split(",")) for c in group]
+
+
 def hinge_data(sources: dict) -> dict:
     """The hinge plot's source (the longest: a page opened on the aircraft's 3 s default keeps its stale source)."""
-    return max(sources["hinge,time"], key=lambda c: c["hinge"][0])
+    return max(with_columns(sources, "hinge", "time"), key=lambda c: c["hinge"][0])
 
 
 def open_page(browser, url: str):
@@ -118,7 +127,9 @@ def test_page_shows_the_airfoil_study_and_follows_the_controls(served_app, brows
         assert h0["hinge"][0] == h0["time"][0] > 1000 and h0["hinge"][1] == h0["hinge"][0]   # finite, not empty
         for key in ("acceleration,time", "hinge_rate,hinge_window", "amplitude,speed", "damping,speed",
                     "frequency,speed"):
-            assert key in src0 and max(c[next(iter(c))][0] for c in src0[key]) > 0, key
+            cols = key.split(",")
+            found = with_columns(src0, *cols)
+            assert found and max(c[cols[0]][0] for c in found) > 0, key
         canvases = page.evaluate("""() => { const out = []; const walk = (root) => {
             for (const e of root.querySelectorAll('*')) { if (e.tagName === 'CANVAS') out.push([e.width, e.height]);
               if (e.shadowRoot) walk(e.shadowRoot); } }; walk(document); return out; }""")
@@ -140,7 +151,7 @@ def test_page_shows_the_airfoil_study_and_follows_the_controls(served_app, brows
         src2 = page.evaluate(SOURCES_JS)
         h2 = hinge_data(src2)
         assert h2["hinge"] != hinge_data(src1)["hinge"] and h2["hinge"][1] == h2["hinge"][0] > 1000
-        assert src2["amplitude,speed"] != src0["amplitude,speed"]       # the current-run star moved
+        assert with_columns(src2, "amplitude", "speed") != with_columns(src0, "amplitude", "speed")  # the star moved
         assert text2 != text1 and re.search(r"LCO|decays|diverges", text2)
         page.wait_for_function("() => window.location.search.includes('speed_m_s=10.3')", timeout=60_000)
         assert "freeplay_deg=1.5" in page.url

@@ -302,3 +302,12 @@ def test_model_without_elements_shows_flutter_only(app):
     assert not app.alert.visible
     s.model = "airfoil"
     assert s.lco is not None and not app.note.visible
+
+
+def test_loading_indicators_can_be_shown_on_every_plot_pane(app):
+    """The study marks a pane as loading while its job runs for long: that must not fail on any pane
+    (Panel 1.9 fails to set it on a Bokeh pane rendered in a template: the plot panes are layouts)."""
+    app.template().server_doc(Document())
+    for busy in (["lco"], ["df"], ["flutter"], ["model"], []):
+        app.study.busy = busy
+    assert not app.df_pane.loading and not app.time_pane.loading
