@@ -283,13 +283,16 @@ def bench_browser(n_aircraft: int, n_airfoil: int, root: Path = ROOT) -> dict:
                 page = browser.new_page(viewport={"width": 1500, "height": 2400})
                 frames = []
                 page.on("websocket", lambda ws: ws.on("framereceived", lambda f: frames.append(len(f))))
-                t1 = time.perf_counter()
-                page.goto(url + query, timeout=300_000)
-                page.wait_for_function(RUN_PLOTTED_JS, timeout=300_000, polling=50)
-                first = time.perf_counter() - t1
-                page.wait_for_function(COMPLETE_JS, timeout=600_000, polling=100)
-                out[which] = {"first_screen_s": first, "first_screen_load_average": load(),
-                              "change": _changes(page, selector, values, keys, frames)}
+                try:
+                    t1 = time.perf_counter()
+                    page.goto(url + query, timeout=300_000)
+                    page.wait_for_function(RUN_PLOTTED_JS, timeout=300_000, polling=50)
+                    first = time.perf_counter() - t1
+                    out[which] = {"first_screen_s": first, "first_screen_load_average": load()}
+                    page.wait_for_function(COMPLETE_JS, timeout=600_000, polling=100)
+                    out[which]["change"] = _changes(page, selector, values, keys, frames)
+                except Exception as exc:       # a page that never completes (a timeout): say so, go on
+                    out.setdefault(which, {})["error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
                 page.close()
         finally:
             server.terminate()
@@ -316,7 +319,9 @@ def run_baseline(rev: str, argv: list[str]) -> dict:
     subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
     env = {**os.environ, "PYTHONPATH": str(tmp), "FREEPLAY_BENCH_ROOT": str(tmp)}
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), *argv, "--json"], cwd=tmp, env=env,
-                         check=True, capture_output=True, text=True)
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        return {"revision": rev, "error": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "failed"}
     result = json.loads(out.stdout.strip().splitlines()[-1])
     result["revision"] = rev
     return result
@@ -377,7 +382,12 @@ def report(r: dict, base: dict | None) -> None:
         for which in ("aircraft", "airfoil"):
             if which not in b:
                 continue
-            w, c = b[which], b[which]["change"]
+            w = b[which]
+            if "error" in w:
+                print(f"{which} page: {w['error']}")
+            if "change" not in w:
+                continue
+            c = w["change"]
             g = lambda k, w=which: (lambda x: x["browser"][w]["change"][k])  # noqa: E731
             print(f"{which} page: first screen {_goal(w['first_screen_s'], GOALS['first_screen_s'])}"
                   f"{ratio(lambda x, w=which: x['browser'][w]['first_screen_s'])}  (load {w['first_screen_load_average']})")
@@ -409,6 +419,9 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(result))
         return 0
+    if base is not None and "error" in base:
+        print(f"baseline {args.baseline}: {base['error']}")
+        base = None
     report(result, base)
     return 0
 
