@@ -238,9 +238,9 @@ def shown_branches(study, n_max: int = MAX_BRANCHES) -> list[int]:
 
 
 def surface_mode(study, model=None) -> int | None:
-    """The branch of the control surface's own mode: the in-vacuo mode with the largest hinge rotation
-    of the surface at zero hinge stiffness (:class:`~freeplay_app.core.jobs.MatchedFlutterStudy`
-    ``surface``), None if the study names no surface or the model is not given."""
+    """The branch of the control surface's own mode: the model's mode with the largest hinge rotation of
+    the surface that ``study`` frees (:class:`~freeplay_app.core.jobs.MatchedFlutterStudy` ``surface``);
+    None if the study names no surface, the model is not given or its branches are not the model's modes."""
     surface = getattr(study, "surface", None)
     if study is None or model is None or surface is None:
         return None
@@ -250,9 +250,8 @@ def surface_mode(study, model=None) -> int | None:
     if not rows:
         return None
     j = int(np.argmax(np.sum(rows, axis=0)))
-    label = model.mode_names[j] if j < len(model.mode_names) else None
-    labels = list(study.pk.mode_labels)
-    return labels.index(label) if label in labels else None
+    # the p-k branches start from the model's modes, in its order (labels "mode 5 (32.9 Hz in vacuo)")
+    return j if len(study.pk.mode_labels) == len(model.mode_names) else None
 
 
 def key_branches(nominal, free, model=None) -> list[int]:
