@@ -21,7 +21,7 @@ import numpy as np
 
 from solver.lco import G0
 
-__all__ = ["TITLE_SIZE", "COLORS", "STATUS_COLORS", "SWEEP_CLASSES", "MAX_BRANCHES", "hinge_rate", "acceleration_label",
+__all__ = ["TITLE_SIZE", "COLORS", "MODE_COLORS", "STATUS_COLORS", "SWEEP_CLASSES", "MAX_BRANCHES", "hinge_rate", "acceleration_label",
            "hinge_columns", "acceleration_columns", "hinge_phase_columns", "acceleration_phase_columns",
            "df_branches", "df_columns", "sweep_columns", "current_point_columns", "shown_branches",
            "key_branches", "surface_mode", "flutter_columns", "crossing_columns", "flutter_speeds_text"]
@@ -31,6 +31,8 @@ TITLE_SIZE = "10pt"
 COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
 STATUS_COLORS = {"lco-periodic": "#1f77b4", "lco-nonperiodic": "#9467bd", "decays": "#7f7f7f",
                  "diverges": "#d62728", "unresolved": "#ff7f0e", "error": "#000000"}
+#: colours of the p-k branches (no orange: the current-airspeed line is orange)
+MODE_COLORS = [c for c in COLORS if c != "#ff7f0e"]
 #: the sweep's statuses that are drawn, with their legend labels (diverging runs are not drawn)
 SWEEP_CLASSES = (("lco-periodic", "time domain: LCO"), ("lco-nonperiodic", "time domain: LCO, non-periodic"),
                  ("decays", "time domain: decays (drawn at 0)"))
@@ -292,7 +294,7 @@ def flutter_columns(study, which: str, branches) -> dict:
     y = pk.damping_g if which == "g" else pk.frequency_hz
     js = [j for j in branches if j < len(pk.mode_labels)]
     return {"speed": [np.asarray(pk.speeds_m_s, float)] * len(js), y_name: [np.asarray(y[j], float) for j in js],
-            "mode": [str(pk.mode_labels[j]) for j in js], "color": [COLORS[k % len(COLORS)] for k in range(len(js))]}
+            "mode": [str(pk.mode_labels[j]) for j in js], "color": [MODE_COLORS[k % len(MODE_COLORS)] for k in range(len(js))]}
 
 
 def crossing_columns(study, which: str) -> dict:
