@@ -55,8 +55,19 @@ def _legend(fig, items) -> Legend:
     return legend
 
 
+def _column(v):
+    """A column as the page reads it: an empty array as an empty list, every array (also each line of a
+    multi-line column) a C-ordered float copy of its own, not a view into a result's array nor the same
+    object twice (the page reported "Offset is outside the bounds of the DataView" before)."""
+    if isinstance(v, np.ndarray):
+        return [] if v.size == 0 else np.array(v, dtype=float, order="C")     # an own buffer per column
+    if isinstance(v, list):
+        return [np.array(x, dtype=float, order="C") if isinstance(x, np.ndarray) else x for x in v]
+    return v
+
+
 def _set(source: ColumnDataSource, data: dict) -> None:
-    source.data = {k: v for k, v in data.items()}
+    source.data = {k: _column(v) for k, v in data.items()}
 
 
 class StudyFigures:
@@ -108,7 +119,7 @@ class StudyFigures:
 
         self.hinge_phase_fig = f = _figure("Phase portrait: hinge", "hinge rotation δ (deg)",
                                            "rotation rate dδ/dt (deg/s)")
-        self.hinge_phase_source = ColumnDataSource({"hinge_window": np.zeros(0), "hinge_rate": np.zeros(0)})
+        self.hinge_phase_source = ColumnDataSource({"hinge_window": [], "hinge_rate": []})
         f.line("hinge_window", "hinge_rate", source=self.hinge_phase_source, line_color=pd.COLORS[0], line_width=1.0)
         self.phase_lines = [Span(location=None, dimension="height", line_color="#888888", line_dash="dashed")
                             for _ in range(2)]
@@ -116,18 +127,18 @@ class StudyFigures:
             f.add_layout(s)
         self.acc_phase_fig = f = _figure("Phase portrait: acceleration", "acceleration (g)",
                                          "acceleration rate da/dt (g/s)")
-        self.acc_phase_source = ColumnDataSource({"acceleration_window": np.zeros(0), "jerk": np.zeros(0)})
+        self.acc_phase_source = ColumnDataSource({"acceleration_window": [], "jerk": []})
         f.line("acceleration_window", "jerk", source=self.acc_phase_source, line_color=pd.COLORS[2], line_width=1.0)
 
     def _build_df(self) -> None:
         self.df_fig = f = _figure("LCO amplitude vs airspeed (red dotted line: flutter speed, nominal stiffness)",
                                   "airspeed V (m/s)", "LCO amplitude max|δ| (deg)", height=DF_HEIGHT)
-        empty = {"speed": np.zeros(0), "amplitude": np.zeros(0)}
+        empty = {"speed": [], "amplitude": []}
         self.df_sources = {"stable": ColumnDataSource(dict(empty)), "unstable": ColumnDataSource(dict(empty))}
         r_st = f.line("speed", "amplitude", source=self.df_sources["stable"], line_color="black", line_width=2.0)
         r_un = f.line("speed", "amplitude", source=self.df_sources["unstable"], line_color="black", line_width=1.5,
                       line_dash="dashed")
-        self.sweep_source = ColumnDataSource({**empty, "frequency": np.zeros(0), "status": [], "color": []})
+        self.sweep_source = ColumnDataSource({**empty, "frequency": [], "status": [], "color": []})
         r_sw = f.scatter("speed", "amplitude", source=self.sweep_source, size=8, marker="circle", fill_color="color",
                          line_color="white")
         f.add_tools(HoverTool(renderers=[r_sw], tooltips=[("run", "@status"), ("V (m/s)", "@speed{0.0}"),
@@ -168,7 +179,7 @@ class StudyFigures:
         for k, r in rs.items():
             f.add_tools(HoverTool(renderers=[r], tooltips=[("mode", "@mode"), ("hinge stiffness", case[k]),
                                                             ("V (m/s)", "$x{0.0}"), (y, "$y{0.000}")]))
-        cross = {k: ColumnDataSource({"speed": np.zeros(0), y: np.zeros(0), "mode": []}) for k in ("nominal", "free")}
+        cross = {k: ColumnDataSource({"speed": [], y: [], "mode": []}) for k in ("nominal", "free")}
         rc = {k: f.scatter("speed", y, source=s, marker="x", size=10, line_width=2, line_color="#d62728")
               for k, s in cross.items()}
         f.add_tools(HoverTool(renderers=list(rc.values()), tooltips=[("flutter onset", "@mode"),
