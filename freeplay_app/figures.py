@@ -23,6 +23,7 @@ figures once.
 from __future__ import annotations
 
 import numpy as np
+from bokeh.core.properties import value
 from bokeh.layouts import column
 from bokeh.models import (BoxAnnotation, ColumnDataSource, DataRange1d, HoverTool, Legend, LegendItem, Span)
 from bokeh.plotting import figure
@@ -53,6 +54,36 @@ def _legend(fig, items) -> Legend:
                     glyph_width=18, glyph_height=12, click_policy="hide")
     fig.add_layout(legend, "right")
     return legend
+
+
+#: legend entries of the time plots (one per drawn surface or acceleration output, at most this many)
+MAX_LEGEND_LINES = 8
+
+
+def _proxy(fig, **visuals):
+    """An empty renderer with fixed visuals for a legend entry: a legend drawn from a colour-mapped source
+    that shrinks or empties breaks BokehJS (a range error while painting the legend)."""
+    return fig.line([], [], **visuals)
+
+
+def _line_legend(fig, colors) -> list:
+    """Legend entries (hidden until :func:`_show_lines`) for the lines of a multi-line plot."""
+    items = [LegendItem(label=value(""), renderers=[_proxy(fig, line_color=c, line_width=2)], visible=False)
+             for c in colors]
+    legend = _legend(fig, items)
+    legend.visible = False
+    return legend
+
+
+def _show_lines(legend, names) -> None:
+    for k, item in enumerate(legend.items):
+        shown = k < len(names) and len(names) > 1
+        label = names[k] if k < len(names) else ""
+        if item.visible != shown:
+            item.visible = shown
+        if getattr(item.label, "value", None) != label:
+            item.label = value(label)            # a plain string would be read as a column name
+    legend.visible = len(names) > 1
 
 
 def _column(v):
@@ -101,16 +132,14 @@ class StudyFigures:
         r = f.multi_line("time", "hinge", source=self.hinge_source, line_color="color", line_width=1.2)
         f.add_tools(HoverTool(renderers=[r], tooltips=[("surface", "@name"), ("t (s)", "$x{0.000}"),
                                                         ("δ (deg)", "$y{0.000}")]))
-        self.hinge_legend = _legend(f, [LegendItem(label={"field": "name"}, renderers=[r])])
-        self.hinge_legend.visible = False
+        self.hinge_legend = _line_legend(f, [pd.COLORS[k % len(pd.COLORS)] for k in range(MAX_LEGEND_LINES)])
 
         self.acc_fig = f = _figure("Acceleration", "time (s)", "acceleration (g)", x_range=t_range)
         self.acc_source = ColumnDataSource({"time": [], "acceleration": [], "name": [], "color": []})
         r = f.multi_line("time", "acceleration", source=self.acc_source, line_color="color", line_width=1.0)
         f.add_tools(HoverTool(renderers=[r], tooltips=[("output", "@name"), ("t (s)", "$x{0.000}"),
                                                         ("a (g)", "$y{0.0000}")]))
-        self.acc_legend = _legend(f, [LegendItem(label={"field": "name"}, renderers=[r])])
-        self.acc_legend.visible = False
+        self.acc_legend = _line_legend(f, [pd.COLORS[(k + 2) % len(pd.COLORS)] for k in range(MAX_LEGEND_LINES)])
         self.acc_lines = {k: Span(location=None, dimension="width", line_color=c, line_dash=d, line_width=w)
                           for k, c, d, w in (("rms+", "black", "dashed", 1.2), ("rms-", "black", "dashed", 1.2),
                                              ("limit+", "#d62728", "dotted", 1.5), ("limit-", "#d62728", "dotted", 1.5))}
@@ -138,12 +167,15 @@ class StudyFigures:
         r_st = f.line("speed", "amplitude", source=self.df_sources["stable"], line_color="black", line_width=2.0)
         r_un = f.line("speed", "amplitude", source=self.df_sources["unstable"], line_color="black", line_width=1.5,
                       line_dash="dashed")
-        self.sweep_source = ColumnDataSource({**empty, "frequency": [], "status": [], "color": []})
-        r_sw = f.scatter("speed", "amplitude", source=self.sweep_source, size=8, marker="circle", fill_color="color",
-                         line_color="white")
-        f.add_tools(HoverTool(renderers=[r_sw], tooltips=[("run", "@status"), ("V (m/s)", "@speed{0.0}"),
-                                                           ("amplitude (deg)", "@amplitude{0.000}"),
-                                                           ("frequency (Hz)", "@frequency{0.00}")]))
+        # one layer per status with a fixed colour (see _proxy: no colour mapping under a legend)
+        self.sweep_sources, r_sw = {}, {}
+        for status, label in pd.SWEEP_CLASSES:
+            src = self.sweep_sources[status] = ColumnDataSource({**empty, "frequency": [], "status": []})
+            r_sw[status] = f.scatter("speed", "amplitude", source=src, size=8, marker="circle",
+                                     fill_color=pd.STATUS_COLORS[status], line_color="white")
+        f.add_tools(HoverTool(renderers=list(r_sw.values()), tooltips=[
+            ("run", "@status"), ("V (m/s)", "@speed{0.0}"), ("amplitude (deg)", "@amplitude{0.000}"),
+            ("frequency (Hz)", "@frequency{0.00}")]))
         self.current_source = ColumnDataSource(dict(empty))
         r_cur = f.scatter("speed", "amplitude", source=self.current_source, marker="star", size=18,
                           fill_color="#ff7f0e", line_color="black")
@@ -152,7 +184,8 @@ class StudyFigures:
         f.add_layout(self.flutter_span)
         self.df_legend = _legend(f, [LegendItem(label="describing function, stable", renderers=[r_st]),
                                      LegendItem(label="describing function, unstable", renderers=[r_un]),
-                                     LegendItem(label={"field": "status"}, renderers=[r_sw]),
+                                     *[LegendItem(label=label, renderers=[r_sw[status]])
+                                       for status, label in pd.SWEEP_CLASSES],
                                      LegendItem(label="current run", renderers=[r_cur])])
 
     def _build_flutter(self) -> None:
@@ -189,10 +222,13 @@ class StudyFigures:
         speed = Span(location=None, dimension="height", line_color="#ff7f0e", line_width=2,
                      name=f"current_speed_{which}")
         f.add_layout(speed)
-        legend = _legend(f, [LegendItem(label="nominal stiffness", renderers=[rs["nominal"]]),
-                             LegendItem(label="zero stiffness", renderers=[rs["free"]]),
-                             LegendItem(label="other modes", renderers=[rs["nominal_other"], rs["free_other"]]),
-                             LegendItem(label="flutter onset", renderers=list(rc.values()))])
+        legend = _legend(f, [LegendItem(label="nominal stiffness", renderers=[_proxy(f, line_color="#444444",
+                                                                                  line_width=1.8)]),
+                             LegendItem(label="zero stiffness", renderers=[_proxy(f, line_color="#444444",
+                                                                               line_width=1.3, line_dash="dashed")]),
+                             LegendItem(label="other modes (all modes)",
+                                        renderers=[_proxy(f, line_color=_OTHER_COLOR, line_width=1.0)]),
+                             LegendItem(label="flutter onset", renderers=[rc["nominal"]])])
         setattr(self, f"{which}_sources", src)
         setattr(self, f"{which}_renderers", rs)
         setattr(self, f"{which}_crossings", cross)
@@ -215,7 +251,7 @@ class StudyFigures:
         """A new time-domain run: hinge rotation, acceleration, phase portraits, current point, speed markers."""
         h = pd.hinge_columns(lco, elements)
         _set(self.hinge_source, {k: h[k] for k in ("time", "hinge", "name", "color")})
-        self.hinge_legend.visible = len(h["name"]) > 1
+        _show_lines(self.hinge_legend, h["name"])
         for box, (lo, hi), attrs in ((self.hinge_band, h["band"] or (0, 0), ("bottom", "top")),
                                      (self.hinge_window, h["window"] or (0, 0), ("left", "right"))):
             box.update(**{attrs[0]: lo, attrs[1]: hi}, visible=h["band"] is not None)
@@ -226,7 +262,7 @@ class StudyFigures:
                                          f" shaded window: converged)")
         a = pd.acceleration_columns(lco)
         _set(self.acc_source, {k: a[k] for k in ("time", "acceleration", "name", "color")})
-        self.acc_legend.visible = len(a["name"]) > 1
+        _show_lines(self.acc_legend, a["name"])
         rms = a["rms_g"]
         lim = a["limit_g"]
         for k, v in (("rms+", rms), ("rms-", None if rms is None else -rms), ("limit+", lim),
@@ -271,7 +307,13 @@ class StudyFigures:
 
     def set_sweep(self, sweep) -> None:
         """The time-domain sweep points so far."""
-        _set(self.sweep_source, pd.sweep_columns(sweep))
+        cols = pd.sweep_columns(sweep)
+        labels = dict(pd.SWEEP_CLASSES)
+        for status, src in self.sweep_sources.items():
+            keep = np.array([st == labels[status] for st in cols["status"]], bool)
+            _set(src, {"speed": cols["speed"][keep] if keep.size else [], "amplitude": cols["amplitude"][keep] if keep.size else [],
+                       "frequency": cols["frequency"][keep] if keep.size else [],
+                       "status": [st for st, k in zip(cols["status"], keep) if k]})
 
     def set_flutter(self, nominal, free) -> None:
         """New p-k results (nominal and zero hinge stiffness): the key branches, the others if shown."""

@@ -79,3 +79,19 @@ def test_flutter_figures_name_the_mode_in_the_hover_and_keep_legends_outside(whi
     tips = [t.tooltips for t in fig.tools if isinstance(t, HoverTool)]
     assert any(("mode", "@mode") in tt for tt in tips)
     assert [m for m in fig.right if isinstance(m, Legend)] and not [m for m in fig.center if isinstance(m, Legend)]
+
+
+def test_no_legend_entry_is_drawn_from_a_colour_mapped_source():
+    """BokehJS fails painting a legend entry whose colour is read from a source that shrank or emptied
+    (a RangeError in the page, seen on the sweep's layer): every legend entry has fixed colours."""
+    from bokeh.models import Legend
+    figs = StudyFigures()
+    for fig in figs.figures:
+        for legend in [m for m in fig.right if isinstance(m, Legend)]:
+            for item in legend.items:
+                assert not isinstance(item.label, dict) or "field" not in item.label
+                for r in item.renderers:
+                    for prop in ("line_color", "fill_color"):
+                        spec = getattr(r.glyph, prop, None)
+                        assert not (isinstance(spec, dict) and "field" in spec), (fig.title.text, prop)
+                        assert not getattr(spec, "field", None), (fig.title.text, prop)
