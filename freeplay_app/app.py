@@ -7,8 +7,10 @@ Each browser session builds its own (``freeplay_app/main.py`` calls
 parameters (``from_param``), so the same study can be driven from a notebook
 or a test; this module contains no numerics.
 
-The plots are HoloViews ``DynamicMap`` s fed by ``Pipe`` streams: a new
-result updates the data of the existing Bokeh figures in place.
+The study's plots are Bokeh figures built once per session
+(:class:`freeplay_app.figures.StudyFigures`): a new result replaces the data of
+their column data sources in place, so the page receives one small patch per
+result and never a new figure.
 """
 from __future__ import annotations
 
@@ -17,16 +19,15 @@ import inspect
 import io
 import json
 import logging
-import weakref
 
 import holoviews as hv
 import numpy as np
 import panel as pn
 import param
-from bokeh.models import Span
 from panel.io.state import set_curdoc
 
 from . import export, plots
+from .figures import StudyFigures
 from .importer import ImportPanel, SessionRegistry
 from .cards import flutter_card, result_card
 from .core.case import SURFACE_ALL
@@ -126,6 +127,8 @@ class StudyApp(pn.viewable.Viewer):
             # the default study of the app: the aircraft's elevator at its critical envelope point
             study = Study(registry=SessionRegistry(), dispatch=_session_dispatcher(pn.state.curdoc), defer=True,
                           batch=_batch, **APP_DEFAULT)
+        # the page's own study: the flutter map waits until its first results are on the screen
+        self._defer_map = study is None
         super().__init__(study=study, **params)
         reg = getattr(study, "_registry", None)          # the Nastran import card (freeplay_app/importer.py)
         self.import_panel = ImportPanel(study, reg) if isinstance(reg, SessionRegistry) else None
@@ -205,7 +208,7 @@ class StudyApp(pn.viewable.Viewer):
         self.w_hm_limit = W.FloatInput.from_param(s.param.hinge_moment_limit_nm, sizing_mode="stretch_width",
                                                   css_classes=["fp-hinge-moment-limit"])
         # aircraft: the envelope map (click or drag the point; the zero-stiffness flutter map of the surface)
-        self.envelope_view = EnvelopeView(s)
+        self.envelope_view = EnvelopeView(s, start_map=not self._defer_map)
         self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
 
         self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
@@ -257,7 +260,8 @@ class StudyApp(pn.viewable.Viewer):
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
         self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
-        self.compare_card = pn.Card(self.compare_view, title="Bush vs actuator", collapsed=True,
+        # its plots are sent to the page when the section is first opened (not with the first screen)
+        self.compare_card = pn.Card(title="Bush vs actuator", collapsed=True,
                                     sizing_mode="stretch_width", css_classes=["fp-compare-card"])
         # the motion on screen (freeplay_app/animation_view.py): computed only while the section is open
         self.motion_view = MotionView(self.study)
@@ -271,93 +275,39 @@ class StudyApp(pn.viewable.Viewer):
             return None
         return list(lco.result.element_names) if self.study.surface == SURFACE_ALL else [lco.element]
 
-    def _run_key(self, lco):
-        """What fixes the layout of the run plots (number of curves); None: keep the current one."""
-        if lco is None:
-            return None
-        return (len(self._shown_elements(lco)), len(lco.acceleration_outputs))
-
-    def _flutter_key(self):
-        f, z = self.study.flutter_nominal, self.study.flutter_free
-        if f is None:
-            return None
-        labels = lambda st: tuple(st.pk.mode_labels[j] for j in plots.shown_branches(st))  # noqa: E731
-        return labels(f) + (() if z is None else labels(z))
-
     def _build_plots(self) -> None:
-        """Create the pipes and every plot pane (once per session)."""
+        """Create the figures and their panes once per session; results only replace their data
+        (:class:`freeplay_app.figures.StudyFigures`)."""
         s = self.study
-        self.lco_pipe = hv.streams.Pipe(data=s.lco, rename={"data": "lco"})
-        self.flutter_pipe = hv.streams.Pipe(data=(s.flutter_nominal, s.flutter_free), rename={"data": "flutter"})
-        self.df_pipe = hv.streams.Pipe(data=s.df_curve, rename={"data": "df"})
-        self.sweep_pipe = hv.streams.Pipe(data=list(s.sweep), rename={"data": "sweep"})
-        current = _dmap(plots.current_point_plot, self.lco_pipe)
-        # the layers that follow the current run are separate DynamicMaps, so that a new run
-        # redraws only them (and not the describing-function or p-k curves)
-        df_obj = (_dmap(lambda df, sweep, flutter: plots.df_background(df, sweep, flutter[0]).opts(*plots.df_options()),
-                        self.df_pipe, self.sweep_pipe, self.flutter_pipe) * current).opts(plots.df_options()[-1])
-        kw = dict(sizing_mode="stretch_width", linked_axes=False)
-        self.time_pane = pn.pane.HoloViews(None, css_classes=["fp-time"], min_height=540, **kw)
-        self.phase_pane = pn.pane.HoloViews(None, css_classes=["fp-phase"], min_height=280, **kw)
-        self.df_pane = pn.pane.HoloViews(df_obj, css_classes=["fp-df"], min_height=340, **kw)
-        self.flutter_pane = pn.pane.HoloViews(None, css_classes=["fp-flutter"], min_height=540, **kw)
-        self._build_run_plots()
-        self._build_flutter_plots()
+        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False)
+        kw = dict(sizing_mode="stretch_width")
+        self.time_pane = pn.Column(pn.pane.Bokeh(figs.hinge_fig, **kw), pn.pane.Bokeh(figs.acc_fig, **kw),
+                                   css_classes=["fp-time"], min_height=540, **kw)
+        self.phase_pane = pn.Row(pn.pane.Bokeh(figs.hinge_phase_fig, **kw), pn.pane.Bokeh(figs.acc_phase_fig, **kw),
+                                 css_classes=["fp-phase"], min_height=280, **kw)
+        # (a loading indicator goes on the layouts: on a Bokeh pane itself Panel 1.9 fails to set it)
+        self.df_pane = pn.Column(pn.pane.Bokeh(figs.df_fig, **kw), css_classes=["fp-df"], min_height=340, **kw)
+        self.w_all_modes = pn.widgets.Checkbox(label="all modes (V-g/V-f: every branch, not only the key ones)",
+                                               value=False, css_classes=["fp-all-modes"])
+        self.w_all_modes.param.watch(lambda e: self.figures.set_all_modes(e.new), "value")
+        self.flutter_pane = pn.Column(self.w_all_modes, pn.pane.Bokeh(figs.vg_fig, **kw),
+                                      pn.pane.Bokeh(figs.vf_fig, **kw), css_classes=["fp-flutter"], min_height=540,
+                                      **kw)
+        figs.set_run(s.lco, self._shown_elements(s.lco))
+        figs.set_df(s.df_curve)
+        figs.set_sweep(s.sweep)
+        figs.set_flutter(s.flutter_nominal, s.flutter_free)
 
-    def _build_run_plots(self) -> None:
-        """(Re)build the time-history and phase-portrait panes for the current number of curves."""
-        self._run_layout = self._run_key(self.study.lco)
-        shown = self._shown_elements
-        time_obj = (_dmap(lambda lco: plots.hinge_plot(lco, shown(lco)), self.lco_pipe)
-                    + _dmap(plots.acceleration_plot, self.lco_pipe)).cols(1).opts(shared_axes=True)
-        phase_obj = (_dmap(plots.hinge_phase_plot, self.lco_pipe)
-                     + _dmap(plots.acceleration_phase_plot, self.lco_pipe)).cols(2).opts(shared_axes=False)
-        self.time_pane.object = time_obj
-        self.phase_pane.object = phase_obj
-
-    def _build_flutter_plots(self) -> None:
-        """(Re)build the V-g / V-f pane for the current number of modes."""
-        self._flutter_layout = self._flutter_key()
-        # the current airspeed on V-g and V-f is a Bokeh Span moved directly (see _move_speed_markers):
-        # redrawing the p-k overlays through HoloViews for every run costs ~0.1 s
-        self._spans = {}
-        vg = _dmap(lambda flutter: plots.vg_background(*flutter).opts(
-            *plots.flutter_options("g"), hv.opts.Overlay(hooks=[self._span_hook("g")])), self.flutter_pipe)
-        vf = _dmap(lambda flutter: plots.vf_background(*flutter).opts(
-            *plots.flutter_options("f"), hv.opts.Overlay(hooks=[self._span_hook("f")])), self.flutter_pipe)
-        self.flutter_pane.object = (vg + vf).cols(1).opts(shared_axes=True)
-
-    def _span_hook(self, key):
-        # a weak reference to the page: HoloViews keeps the options, and so this hook, in its process-wide
-        # option store, which must not keep a closed session's page (and all its data) alive
-        page = weakref.ref(self)
-
-        def hook(plot, element):
-            app = page()
-            if app is None:
-                return
-            fig = plot.state
-            span = app._spans.get(key)
-            if span is None or span not in fig.center:
-                span = Span(location=_speed(app.study.lco), dimension="height", line_color="#ff7f0e",
-                            line_width=2, name=f"current_speed_{key}")
-                fig.add_layout(span)
-                app._spans[key] = span
-        return hook
-
-    def _move_speed_markers(self, speed_m_s):
-        for span in self._spans.values():
-            if span.location != speed_m_s:
-                span.location = speed_m_s
+    def _model_or_none(self):
+        try:
+            return self.study.model_object
+        except (ValueError, KeyError):
+            return None
 
     # ------------------------------------------------------------ reactions
     def _on_lco(self, *_):
         lco = self.study.lco
-        key = self._run_key(lco)
-        self.lco_pipe.send(lco)
-        if key is not None and key != self._run_layout:
-            self._build_run_plots()
-        self._move_speed_markers(_speed(lco))
+        self.figures.set_run(lco, self._shown_elements(lco))
         self._update_card()
         self._update_filenames()
 
@@ -369,13 +319,8 @@ class StudyApp(pn.viewable.Viewer):
 
     def _on_flutter(self, *_):
         s = self.study
-        key = self._flutter_key()
-        if key is not None and key != self._flutter_layout:
-            with param.edit_constant(self.flutter_pipe):
-                self.flutter_pipe.data = (s.flutter_nominal, s.flutter_free)
-            self._build_flutter_plots()
-        else:
-            self.flutter_pipe.send((s.flutter_nominal, s.flutter_free))
+        self.figures.set_model(self._model_or_none())
+        self.figures.set_flutter(s.flutter_nominal, s.flutter_free)
         self._update_headers()
         self._update_card()
 
@@ -396,14 +341,15 @@ class StudyApp(pn.viewable.Viewer):
                                  + ("" if c is None else f" (δ0 = {np.rad2deg(c.freeplay_rad):.2f}°, {c.element})"))
 
     def _on_df(self, *_):
-        self.df_pipe.send(self.study.df_curve)
+        self.figures.set_df(self.study.df_curve)
         self._update_headers()
         self._update_card()          # the DF amplitude at the current point beside the time-domain one
 
     def _on_sweep(self, *_):
         s = self.study
-        if self.sweep_pipe.data != s.sweep:
-            self.sweep_pipe.send(list(s.sweep))
+        if getattr(self, "_sweep_shown", None) != s.sweep:
+            self._sweep_shown = list(s.sweep)
+            self.figures.set_sweep(self._sweep_shown)
         total = max(s.sweep_total, 1)
         self.progress.max = total
         self.progress.value = min(s.sweep_done, total)
@@ -414,6 +360,14 @@ class StudyApp(pn.viewable.Viewer):
         text = f"Time-domain sweep: {s.sweep_done}/{s.sweep_total} {what}" + (" …" if running else " (done)")
         self.progress_text.object = (f'<span class="fp-sweep" data-done="{int(not running)}">'
                                      f'{html.escape(text)}</span>')
+        if not running and s.sweep_total:
+            self._start_map()
+
+    def _start_map(self):
+        """Let the envelope view compute its flutter map (after the study's first results: the map's
+        ~1 s per point must not compete with the first screen and the sweep)."""
+        if not self.envelope_view.start_map:
+            self.envelope_view.start_map = True
 
     def _on_error(self, *_):
         e, n = self.study.error, self.study.note
@@ -481,13 +435,16 @@ class StudyApp(pn.viewable.Viewer):
 
     def _update_card(self):
         s = self.study
-        card = result_card(s.lco, s.flutter_nominal, s.flutter_free)
+        card = result_card(s.lco, s.flutter_nominal, s.flutter_free, df_curve=s.df_curve)
         if s.info is not None and s.info.aircraft and s.lco is not None:
             card["acceleration_rms_g"] = card["acceleration_rms_g"] + " (pilot seat)"
         self.card.object = _card_html(card)
 
     def _loaded(self):
         self.study.resume()
+        s = self.study
+        if not s.run_sweep or s.info is None or not s.info.element_names:
+            self._start_map()                   # no sweep to wait for
 
     def _complete_url(self, *_):
         """Put every setting in the URL (the browser reports its own, shorter, search on load)."""
@@ -541,7 +498,10 @@ class StudyApp(pn.viewable.Viewer):
                          self.compare_card, sizing_mode="stretch_width")
 
     def _on_section(self, *_):
-        """The comparison and the motion compute only while their section is open."""
+        """The comparison is drawn when its section is first opened; it and the motion compute only while
+        their section is open."""
+        if not self.compare_card.collapsed and not len(self.compare_card):
+            self.compare_card.objects = [self.compare_view]
         self.compare_view.active = not self.compare_card.collapsed
         self.motion_view.active = not self.motion_card.collapsed
 
@@ -571,10 +531,6 @@ def _number(parameter, css: str) -> pn.Row:
     return row
 
 
-def _dmap(fn, *streams) -> hv.DynamicMap:
-    return hv.DynamicMap(fn, streams=list(streams))
-
-
 def _session_dispatcher(doc):
     """``dispatch`` for a session's study: coroutine functions via ``pn.state.execute`` (background
     work), plain functions as document-locked next-tick callbacks of the session's document."""
@@ -602,10 +558,6 @@ def _session_gone(doc) -> bool:
 def _batch():
     """Hold the document while a result is published: one message, one model-graph recompute."""
     return pn.io.hold(freeze=True)
-
-
-def _speed(lco):
-    return None if lco is None else lco.speed_m_s
 
 
 def create_app(study: Study | None = None) -> pn.template.BaseTemplate:
