@@ -26,7 +26,7 @@ import panel as pn
 import param
 from panel.io.state import set_curdoc
 
-from . import export, plots
+from . import export
 from .figures import StudyFigures
 from .importer import ImportPanel, SessionRegistry
 from .cards import flutter_card, result_card

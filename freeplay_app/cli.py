@@ -344,18 +344,6 @@ _SPEED_ROW = (("speed_m_s", "speed_m_s"), ("status", "lco_status"), ("period_mul
               ("diverged_at_s", "diverged_at_s"))
 
 
-def _tqdm_progress(label: str):
-    """``(progress(done, total), close())`` drawing a tqdm bar on stderr (only on a terminal)."""
-    from tqdm import tqdm
-    bar = tqdm(total=0, unit="pt", desc=label, disable=None, file=sys.stderr, leave=False)
-
-    def progress(done, total):
-        bar.total = total
-        bar.n = done
-        bar.refresh()
-    return progress, bar.close
-
-
 def _engine_kw(args) -> dict:
     serial = args.serial or (args.scheduler is None and args.workers is None and args.definition is None)
     if args.serial and (args.scheduler is not None or args.workers is not None):
@@ -383,11 +371,11 @@ def _sweep_speeds(args):
     if len(set(float(s) for s in v)) < len(v):              # a repeated speed: the runs as given
         _, doc = jobs.sweep(case, v, FLAGS)
     else:
-        progress, close = _tqdm_progress("sweep")
+        bar = ProgressBar("points")
         try:
-            run = run_sweep(speeds_definition(case, v), args.results, progress=progress, **_engine_kw(args))
+            run = run_sweep(speeds_definition(case, v), args.results, progress=bar, **_engine_kw(args))
         finally:
-            close()
+            bar.close()
         for r in run.rows:
             if r["status"] != "ok":
                 raise ValueError(f"{FLAGS['speeds']} {r['speed_m_s']:g}: {r['error']}")
@@ -435,11 +423,11 @@ def cmd_sweep(args):
                 raise ValueError(f"--plot-output must be one of {numeric} (the definition's numeric outputs), "
                                  f"got {args.plot_output!r}")
     results = args.results or str(Path(args.definition).with_suffix(".results"))
-    progress, close = _tqdm_progress("sweep")
+    bar = ProgressBar("points")
     try:
-        run = run_sweep(defn, results, progress=progress, **_engine_kw(args))
+        run = run_sweep(defn, results, progress=bar, **_engine_kw(args))
     finally:
-        close()
+        bar.close()
     if out is not None:
         from . import sweep_map
         from .core.case import load

@@ -150,7 +150,8 @@ def parse_tables(text: str) -> dict:
 
 # ---------------------------------------------------------------- plots
 class _Plots:
-    """Collects HoloViews objects, rendered to Bokeh models and embedded together at the end."""
+    """Collects Bokeh models (the page's :class:`~freeplay_app.figures.StudyFigures`) and HoloViews objects
+    (rendered to Bokeh), embedded together at the end."""
 
     def __init__(self):
         self.items: list = []
@@ -162,7 +163,8 @@ class _Plots:
     def embed(self, body: str) -> tuple[str, str]:
         import holoviews as hv
         from bokeh.embed import components
-        models = {name: hv.render(obj, backend="bokeh") for name, obj in self.items}
+        from bokeh.model import Model
+        models = {name: obj if isinstance(obj, Model) else hv.render(obj, backend="bokeh") for name, obj in self.items}
         if not models:
             return body, ""
         script, divs = components(models)
@@ -237,9 +239,18 @@ def _section_model(d: ReportData) -> str:
     return "".join(out)
 
 
-def _vg(plots: _Plots, name: str, nominal, free, speed):
-    from . import plots as P
-    return plots.add(P.flutter_layout(nominal, free, speed), name)
+def _figures(model):
+    """A fresh set of the page's figures (one per plot group: a Bokeh model has one document)."""
+    from .figures import StudyFigures
+    return StudyFigures(model)
+
+
+def _vg(plots: _Plots, name: str, nominal, free, speed, model=None):
+    from bokeh.layouts import column
+    figs = _figures(model)
+    figs.set_flutter(nominal, free)
+    figs.set_speed(speed)
+    return plots.add(column(figs.vg_fig, figs.vf_fig, sizing_mode="stretch_width"), name)
 
 
 def _section_existence(d: ReportData, plots: _Plots) -> str:
@@ -296,7 +307,8 @@ def _section_existence(d: ReportData, plots: _Plots) -> str:
                                             ("flutter_speed_m_s", "flutter speed (m/s)"),
                                             ("flutter_frequency_hz", "frequency (Hz)"), ("margin", "margin", "pct"),
                                             ("flutters_at_matched_point", "flutters at the point")], rows))
-            out.append(_vg(plots, f"vg-{surf}", obj["flutter"][0], obj["flutter"][1], obj["lco"].speed_m_s))
+            out.append(_vg(plots, f"vg-{surf}", obj["flutter"][0], obj["flutter"][1], obj["lco"].speed_m_s,
+                           obj["lco"].model))
     else:
         out.append(_p("No flight envelope (an airspeed model): p-k V-g/V-f over airspeed at the model's density, at "
                       "nominal and at zero hinge stiffness (jobs.flutter). Freeplay LCO can exist where the system "
@@ -376,7 +388,7 @@ def _section_limits(d: ReportData) -> str:
 
 
 def _section_critical(d: ReportData, plots: _Plots) -> str:
-    from . import plots as P
+    from bokeh.layouts import column, row
     out = [_p("At each surface's critical point, the run at its allowable freeplay (so the RMS acceleration should "
               "equal the criterion where the response is homogeneous in δ0), its phase portraits, and the "
               "describing function against time-domain runs at the same freeplay (jobs.lco, jobs.df).")]
@@ -408,9 +420,15 @@ def _section_critical(d: ReportData, plots: _Plots) -> str:
             continue
         lco = obj["lco"]
         out.append(f"<h3>{html.escape(surf)}</h3>")
-        out.append(plots.add(P.time_layout(lco), f"time-{surf}"))
-        out.append(plots.add(P.phase_layout(lco), f"phase-{surf}"))
-        out.append(plots.add(P.df_overlay(obj["df"], obj["sweep"], lco, obj["flutter"][0]), f"df-{surf}"))
+        figs = _figures(lco.model)
+        figs.set_run(lco)
+        figs.set_df(obj["df"])
+        figs.set_sweep(obj["sweep"])
+        figs.set_flutter(obj["flutter"][0], None)
+        out.append(plots.add(column(figs.hinge_fig, figs.acc_fig, sizing_mode="stretch_width"), f"time-{surf}"))
+        out.append(plots.add(row(figs.hinge_phase_fig, figs.acc_phase_fig, sizing_mode="stretch_width"),
+                             f"phase-{surf}"))
+        out.append(plots.add(figs.df_fig, f"df-{surf}"))
         out.append(table(f"td-points-{surf}", [("mach", "Mach"), ("altitude_ft", "altitude (ft)"),
                                                 ("speed_m_s", "speed (m/s)"), ("status", "status", "text"),
                                                 ("hinge_amplitude_deg", "hinge amplitude (deg)"),

@@ -33,7 +33,7 @@ import numpy as np
 
 from .core import jobs
 from .core import envelope as env
-from .core.case import Case, load, surface_elements, table_surfaces
+from .core.case import TIME_DOMAIN_FIT, Case, load, surface_elements, table_surfaces
 from .core.rules import MAX_MAP_POINTS, check, check_count
 
 __all__ = ["ReportSettings", "ReportData", "compute", "plan", "settings_for", "relevant_validation_rows",
@@ -204,7 +204,7 @@ def _rfa_section(data: ReportData, model, critical_machs) -> None:
         machs = tab
     else:                       # quick: the GAF Mach of the tightest critical point
         machs = [min(tab, key=lambda t: abs(t - critical_machs[0]))]
-    data.doc["rfa"] = jobs.rfa_check(s.model, machs, "roger", s.element_kind)
+    data.doc["rfa"] = jobs.rfa_check(s.model, machs, TIME_DOMAIN_FIT, s.element_kind)   # the fit the runs integrate
     data.doc["rfa"]["checked_machs"] = machs
     data.doc["rfa"]["tabulated_machs"] = tab
 

@@ -1,5 +1,4 @@
 """`freeplay lco` / `freeplay limits` on the aircraft: matched points, surfaces, combined, bad input."""
-import io
 import json
 import math
 import subprocess
@@ -198,28 +197,7 @@ def test_grid_of_a_generic_envelope_model(fake_registry):
         envelope_grid_points(m, float("nan"))
 
 
-# ------------------------------------------------------------------ progress bar
-class _Stream(io.StringIO):
-    def __init__(self, tty):
-        super().__init__()
-        self._tty = tty
-
-    def isatty(self):
-        return self._tty
-
-
-def test_progress_bar_only_on_a_terminal():
-    from freeplay_app.cli import ProgressBar
-    quiet = ProgressBar(stream=_Stream(False))
-    quiet(1, 4)
-    quiet.close()
-    assert quiet.stream.getvalue() == ""
-    tty = ProgressBar(stream=_Stream(True), width=8)
-    tty(2, 4)
-    tty(4, 4)
-    tty.close()
-    out = tty.stream.getvalue()
-    assert "[####....] 2/4 runs" in out and "[########] 4/4 runs" in out and out.endswith("\n")
+# the progress bar: tests/freeplay_app/test_cli_progress.py
 
 
 def test_freeplay_argument_parser():
