@@ -62,6 +62,12 @@ def _spread(pts: list, n: int) -> list:
     return [pts[int(i)] for i in np.linspace(0, len(pts) - 1, n).round().astype(int)]
 
 
+def _rk() -> dict:
+    """The RFA settings of every time-domain job (the gated fit), for the runs made here outside limits_table."""
+    from freeplay_app.core.case import rfa_kwargs
+    return rfa_kwargs()
+
+
 def _groups(m):
     from freeplay_app.core.case import surface_elements, table_surfaces
     return {s: surface_elements(m, s, "surfaces", allow_all=False) for s in table_surfaces(m)}
@@ -72,7 +78,7 @@ def _alone(m, pts, executor, a):
     from solver.timedomain import Disturbance
     d0 = math.radians(a.freeplay_deg)
     return surface_limits(m, _groups(m), pts, freeplay_rad=d0, disturbance=Disturbance("hinge", 2.0 * d0),
-                          duration_s=a.duration, executor=executor)
+                          duration_s=a.duration, executor=executor, **_rk())
 
 
 def _alone_key(lims) -> list:
@@ -118,7 +124,7 @@ def _old_combined_limit(args):
 
     def accel(f):
         fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
-        return _combined_accel(model, point, expand(fp), disturbance, duration_s, el, {})[0]
+        return _combined_accel(model, point, expand(fp), disturbance, duration_s, el, _rk())[0]
     if accel(1.0) <= limit_g or not others:
         f = 1.0
     elif accel(1e-6) >= limit_g * (1 + tol):
@@ -133,7 +139,7 @@ def _old_combined_limit(args):
                 lo = mid
         f = lo
     fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
-    a, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, {})
+    a, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, _rk())
     return expand(fp), a
 
 
@@ -143,7 +149,7 @@ def _old_uniform(args):
     tight = min(lim, key=lim.get)
     el = groups[tight][0]
     fp = _freeplays(model, {e: v for k, v in lim.items() for e in groups[k]})
-    a, st = _combined_accel(model, point, fp, _group_disturbance(disturbance, el), duration_s, el, {})
+    a, st = _combined_accel(model, point, fp, _group_disturbance(disturbance, el), duration_s, el, _rk())
     return (limit_g / a) if (a and st.metrics.is_lco) else None
 
 
@@ -163,7 +169,7 @@ def _baseline_table(m, pts, a) -> list:
     for name, els in groups.items():
         fp = _freeplays(m, {e: d0 for e in els})
         dist = _group_disturbance(Disturbance("hinge", 2.0 * d0), els[0])
-        tasks += [(m, els[0], p, fp, dist, a.duration, limit_g, {}) for p in pts]
+        tasks += [(m, els[0], p, fp, dist, a.duration, limit_g, _rk()) for p in pts]
     res = _pool_map(_old_alone, tasks, a.workers)
     rows, lims, crits = [], {}, {}
     for j, name in enumerate(groups):
@@ -182,10 +188,10 @@ def _baseline_table(m, pts, a) -> list:
     el = groups[tight][0]
     d = _group_disturbance(dist, el)
     a1, _ = _combined_accel(m, crit, _freeplays(m, {e: v for k, v in lims.items() for e in groups[k]}), d,
-                            a.duration, el, {})
+                            a.duration, el, _rk())
     s = 1.0 if a1 == 0 else limit_g / a1
     uni = {k: v * s for k, v in lims.items()}
-    _combined_accel(m, crit, _freeplays(m, {e: v for k, v in uni.items() for e in groups[k]}), d, a.duration, el, {})
+    _combined_accel(m, crit, _freeplays(m, {e: v for k, v in uni.items() for e in groups[k]}), d, a.duration, el, _rk())
     cands = [crit] + [c for c in crits.values() if c != crit]
     fixed = _pool_map(_old_combined_limit, [(m, lims, groups, c, dist, a.duration, limit_g, 1e-3) for c in cands],
                       a.workers)
