@@ -88,7 +88,7 @@ def _card_html(card: dict) -> str:
             ("flutter speed (nominal)", card["flutter_speed"]), ("run time", card["run_time"])]
     body = "".join(f'<tr><td class="k">{html.escape(k)}</td><td class="v">{html.escape(str(v))}</td></tr>'
                    for k, v in rows)
-    return (f'<div class="fp-card" data-status="{html.escape(key)}">'
+    return (f'<div class="fp-card fp-run-card" data-status="{html.escape(key)}">'
             f'<span class="fp-status {cls}">{html.escape(card["status"])}</span>' + (
                 f' <span class="fp-rfa" data-rfa="{html.escape(card["rfa_key"])}" '
                 f'title="{html.escape(card["rfa_detail"])}">{html.escape(card["rfa"])}</span>'

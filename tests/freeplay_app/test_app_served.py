@@ -68,7 +68,7 @@ def pane_text(page, css: str) -> str:
 
 
 def card_text(page) -> str:
-    return page.locator(".fp-card").inner_text()
+    return page.locator(".fp-run-card").inner_text()
 
 
 def wait_card(page, needle: str, timeout_s: float = 90.0) -> str:

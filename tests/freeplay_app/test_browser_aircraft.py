@@ -22,7 +22,7 @@ TEXT_JS = """(sel) => { const f = (root) => { const el = root.querySelector(sel)
 
 
 def card(page) -> str:
-    return page.locator(".fp-card").inner_text()
+    return page.locator(".fp-run-card").inner_text()
 
 
 def wait_for(page, predicate, what: str, timeout_s: float = 300.0):

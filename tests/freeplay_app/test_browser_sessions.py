@@ -74,7 +74,7 @@ def own_server():
 
 
 def _card(page) -> str:
-    return page.locator(".fp-card").first.inner_text(timeout=300_000)
+    return page.locator(".fp-run-card").inner_text(timeout=300_000)
 
 
 def _change_and_check(pages, values, timeout_s=900.0):
