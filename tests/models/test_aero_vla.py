@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from models.aero.vla_gaf import VLA_K, VLA_MACH, shipped_path, vla_box_modes, vla_gaf_key, vla_gaf_tables
+from models.aero.vla_gaf import (FINGERPRINT_TOL, VLA_K, VLA_MACH, shipped_path, vla_box_modes, vla_gaf_fingerprint,
+                                 vla_gaf_tables)
 from models.aero.vla_panels import vla_aero_grid
 
 
@@ -33,8 +34,12 @@ def test_shipped_tables_match_the_structure(structures):
         assert p.is_file(), f"shipped table {p} missing: run python -m models.aero.vla_gaf"
         total += p.stat().st_size
         with np.load(p) as d:
-            key = vla_gaf_key(grid, vla_box_modes(s, grid), d["mach"], d["k"], float(d["ref_chord_m"]))
-            assert str(d["key"]) == key, f"{v}: shipped GAFs are stale for this structure (regenerate them)"
+            # the loader's rule (models.aero.vla_gaf._load): the stored fingerprint within FINGERPRINT_TOL of the
+            # structure's. The exact key (modes rounded to 7 digits) is not: builds on other CPUs/BLAS differ by
+            # ~2e-7 in the rigid-body eigenspace, which can flip a rounded digit.
+            fp = vla_gaf_fingerprint(grid, vla_box_modes(s, grid))
+            assert np.max(np.abs(d["fingerprint"] - fp)) <= FINGERPRINT_TOL, \
+                f"{v}: shipped GAFs are stale for this structure (regenerate them)"
             assert d["q"].shape == (len(VLA_MACH), len(VLA_K), s.n_modes, s.n_modes)
             np.testing.assert_array_equal(d["mach"], VLA_MACH)
             np.testing.assert_array_equal(d["k"], VLA_K)
@@ -50,7 +55,10 @@ def test_regenerated_subset_equals_shipped(structures, tmp_path, monkeypatch):
         im, ik = VLA_MACH.index(0.5), [VLA_K.index(0.0), VLA_K.index(0.45)]
         ref = d["q"][im, ik]
     scale = np.abs(ref).max()
-    assert np.abs(t.q[0] - ref).max() <= 1e-10 * scale
+    # bitwise-equal structures give 1e-10; a structure built on another CPU/BLAS differs by ~2e-7 in its
+    # rigid-body eigenspace (models.aero.vla_gaf.FINGERPRINT_TOL), measured 1.4e-8 relative in these GAFs
+    # (2026-12-25 machine); a real change of the structure, panels or kernel moves them by far more
+    assert np.abs(t.q[0] - ref).max() <= 1e-6 * scale
 
 
 def test_gaf_physics_k0_real_and_damping_sign(bush):
