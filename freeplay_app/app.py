@@ -172,10 +172,6 @@ class StudyApp(pn.viewable.Viewer):
             self.limits_view.close()
             self.compare_view.close()
             self.envelope_view.close()
-            for pipe in (self.lco_pipe, self.flutter_pipe, self.df_pipe, self.sweep_pipe):
-                pipe.clear()
-                with param.edit_constant(pipe):
-                    pipe.data = None
             self._location = None
         except Exception:          # cleaning up must never raise into Bokeh's session teardown
             log.exception("freeing a closed session failed")

@@ -87,9 +87,8 @@ def test_bush_actuator_switch_keeps_the_case():
     s.element_kind = "actuator"
     assert s.model == "vla-actuator" and s.surface == "elevator" and s.freeplay_deg == 0.5
     assert (s.mach, s.altitude_ft) == (APP_DEFAULT["mach"], APP_DEFAULT["altitude_ft"])
-    # the actuator aircraft's Mach 0.7 table has no RFA that passes the gate against p-k (issue 15: the best,
-    # 5 Roger lags, puts the elevator-at-0.25 flutter 2.2 % early): no result, the message says why
-    assert s.lco is None and s.error.startswith("time-domain run: RFA gate failed at Mach 0.7")
+    # the actuator aircraft's Mach 0.7 table passes the gate on the flutter-band Roger fit (issue 15)
+    assert s.lco.model.name == "vla-actuator" and s.lco.rfa_check["passed"] and not s.error
     s.mach = 0.5
     assert s.lco.model.name == "vla-actuator" and all(e.kind == "actuator" for e in s.lco.model.elements)
     assert s.lco.rfa_check["passed"] and not s.error
@@ -183,9 +182,7 @@ def test_bush_vs_actuator_comparison(air):
     from freeplay_app.compare_view import KindComparison, comparison_rows, modal_rows
     cmp = KindComparison(air)
     assert cmp.family_models() == {"bush": "vla-bush", "actuator": "vla-actuator"}
-    with pytest.raises(ValueError, match="RFA gate failed at Mach 0.7"):     # the actuator's M 0.7 fit fails
-        cmp.compute()
-    air.mach = 0.5                                     # both kinds' fits pass at Mach 0.5 (issue 15)
+    air.mach = 0.5                                     # both kinds' fits pass the gate here (issue 15)
     runs = cmp.compute()
     assert set(runs) == {"bush", "actuator"}
     assert runs["bush"].model.name == "vla-bush" and runs["actuator"].model.name == "vla-actuator"

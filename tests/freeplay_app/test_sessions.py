@@ -3,6 +3,7 @@ document that is gone (freeplay_app.study.Study.close, freeplay_app.app._session
 from __future__ import annotations
 
 import asyncio
+import threading
 from types import SimpleNamespace
 
 import pytest
@@ -38,7 +39,10 @@ def test_the_background_loop_of_a_closed_study_stops():
     s = Study(dispatch=loop_calls.append, run_sweep=False)
     worker = loop_calls[-1]
     s.close()
-    asyncio.run(worker())                                    # returns at once: no step, nothing applied
+    t = threading.Thread(target=lambda: asyncio.run(worker()))   # its own loop (another may run in this thread)
+    t.start()
+    t.join(30)
+    assert not t.is_alive()                                  # returns at once: no step, nothing applied
     assert s.lco is None and not s._worker_active
 
 
