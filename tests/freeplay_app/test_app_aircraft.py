@@ -182,7 +182,8 @@ def test_bush_vs_actuator_comparison(air):
     from freeplay_app.compare_view import KindComparison, comparison_rows, modal_rows
     cmp = KindComparison(air)
     assert cmp.family_models() == {"bush": "vla-bush", "actuator": "vla-actuator"}
-    air.mach = 0.5                                     # both kinds' fits pass the gate here (issue 15)
+    # at the shared fixture's own point (Mach 0.7, 7,500 ft: both kinds' fits pass the gate, issue 15); the
+    # fixture is left as it is for the tests after this one
     runs = cmp.compute()
     assert set(runs) == {"bush", "actuator"}
     assert runs["bush"].model.name == "vla-bush" and runs["actuator"].model.name == "vla-actuator"
