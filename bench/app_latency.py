@@ -48,6 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from freeplay_app.page_probes import RUN_PLOTTED_JS  # noqa: E402  (the browser tests' probe)
+
 ROOT = Path(os.environ.get("FREEPLAY_BENCH_ROOT") or Path(__file__).resolve().parents[1])
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -96,18 +99,6 @@ COMPLETE_JS = """() => {
   const done = prog !== null && prog.dataset.done === '1';
   return hinge && acc && phase && df && vg && done && find(document, '.fp-card') !== null;
 }"""
-RUN_PLOTTED_JS = """() => {
-  if (!window.Bokeh || !Bokeh.documents.length) return false;
-  let hinge = false, acc = false;
-  for (const doc of Bokeh.documents) for (const m of doc.all_models) {
-    if (m.data === undefined || m.selected === undefined) continue;
-    if (m.data['hinge'] !== undefined && m.data['time'] !== undefined && m.data['hinge'].length > 0) hinge = true;
-    if (m.data['acceleration'] !== undefined && m.data['acceleration'].length > 0) acc = true;
-  }
-  return hinge && acc;
-}"""
-
-
 def load() -> str:
     """The load average (1, 5, 15 min) as text."""
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
