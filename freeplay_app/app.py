@@ -251,7 +251,7 @@ class StudyApp(pn.viewable.Viewer):
         self.flutter_card = pn.pane.HTML("", stylesheets=[CARD_CSS], css_classes=["fp-flutter-card"], width=560)
         self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
                                           css_classes=["fp-progress-text"])
-        self.limits_view = LimitsView(self.study)
+        self.limits_view = LimitsView(self.study, envelope=self.envelope_view)   # its points fill the map
         self.compare_view = ComparisonView(self.study)
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
         self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",

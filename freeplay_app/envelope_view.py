@@ -9,11 +9,16 @@ A click on the map (HoloViews ``SingleTap`` stream) moves the study's
 envelope point; a point outside the envelope is refused with the study's
 usual message.
 
-Sweep results (:meth:`EnvelopeView.set_sweep_rows`: rows of
-:mod:`freeplay_app.core.results`, e.g. the allowable freeplay over the
-envelope as they arrive) add a "Map colour" choice: any numeric sweep output
-as a heat map under the flutter points (:func:`freeplay_app.sweep_map.heat_layer`),
-for the study's surface when the rows have one per surface.
+Sweep results (:meth:`EnvelopeView.set_sweep_rows`: rows with the columns of
+:mod:`freeplay_app.core.results`, one list per source) add a "Map colour"
+choice: any numeric output of a source as a heat map under the flutter
+points (:func:`freeplay_app.sweep_map.heat_layer`), for the study's model
+and surface when the rows have several.  The sources: the session's
+allowable-freeplay table as its points arrive
+(:class:`freeplay_app.limits_view.LimitsView`, source
+:data:`LIMITS_SOURCE`) and the server's ``freeplay sweep`` results folder
+(:mod:`freeplay_app.results_source`, source :data:`RESULTS_SOURCE`, re-read
+while the sweep runs).
 
 Flutter maps take about a second per grid point, so they are computed lazily
 — when a session shows a surface whose map is not known yet — on one
@@ -33,18 +38,24 @@ import numpy as np
 import panel as pn
 import param
 
-from . import plots, sweep_map
+from . import plots, results_source, sweep_map
 from .core import work
-from .core.case import SURFACE_ALL
+from .core.case import SURFACE_ALL, registry_name
 from .study import Study
 
 __all__ = ["MAP_ALTITUDE_STEP_FT", "FlutterMapJob", "map_grid", "flutter_map_job", "clear_flutter_maps",
-           "EnvelopeView", "FLUTTER_COLOUR"]
+           "EnvelopeView", "FLUTTER_COLOUR", "SWEEP_SOURCE", "LIMITS_SOURCE", "RESULTS_SOURCE"]
 
 log = logging.getLogger(__name__)
 
 #: the map colour choice without a sweep output (the zero-stiffness flutter points alone)
 FLUTTER_COLOUR = "zero-stiffness flutter"
+#: the default source of :meth:`EnvelopeView.set_sweep_rows`
+SWEEP_SOURCE = "sweep"
+#: the source of the session's allowable-freeplay table (freeplay_app/limits_view.py)
+LIMITS_SOURCE = "allowable-freeplay table"
+#: the source of the server's results folder (freeplay_app/results_source.py)
+RESULTS_SOURCE = "sweep results"
 #: altitude step of the map grid [ft] (Mach 0.3-0.9 in steps of 0.1, as models.aero.envelope.envelope_points)
 MAP_ALTITUDE_STEP_FT = 2500.0
 
@@ -151,6 +162,8 @@ class EnvelopeView(pn.viewable.Viewer):
 
     study = param.ClassSelector(class_=Study, constant=True)
     poll_s = param.Number(0.7, bounds=(0.05, 10))
+    results_poll_s = param.Number(2.0, bounds=(0.1, 60),
+                                  doc="How often the page looks for new rows of the server's results folder [s].")
     start_map = param.Boolean(True, doc="Compute a surface's flutter map when it is shown (the page sets it "
                                         "once its study's first results are in: the map waits for the first paint).")
 
@@ -161,12 +174,17 @@ class EnvelopeView(pn.viewable.Viewer):
         self._poll = None
         self.map_pipe = hv.streams.Pipe(data=self._map_data(), rename={"data": "map"})
         self.point_pipe = hv.streams.Pipe(data=(study.mach, study.altitude_ft), rename={"data": "point"})
-        self._sweep_rows: list = []
-        self.sweep_pipe = hv.streams.Pipe(data=([], None), rename={"data": "sweep"})
+        self._sources: dict = {}            # source -> {"rows": [...], "cell": (Mach step, altitude step) or None}
+        self.sweep_pipe = hv.streams.Pipe(data=([], None, None), rename={"data": "sweep"})
         heat = hv.DynamicMap(lambda sweep: sweep_map.heat_layer(*sweep), streams=[self.sweep_pipe])
-        self.colour = pn.widgets.Select(label="Map colour", options=[FLUTTER_COLOUR], value=FLUTTER_COLOUR,
-                                        visible=False, sizing_mode="stretch_width", css_classes=["fp-map-colour"])
+        self.colour = pn.widgets.Select(label="Map colour", options={FLUTTER_COLOUR: FLUTTER_COLOUR},
+                                        value=FLUTTER_COLOUR, visible=False, sizing_mode="stretch_width",
+                                        css_classes=["fp-map-colour"])
         self.colour.param.watch(lambda *_: self._send_sweep(), "value")
+        # rows of the model and surface that still differ in other case fields (e.g. a sweep over freeplay)
+        self.panel_select = pn.widgets.Select(label="Map panel", options=[], visible=False,
+                                              sizing_mode="stretch_width", css_classes=["fp-map-panel"])
+        self.panel_select.param.watch(lambda *_: self._send_sweep(), "value")
         # the colour scale as text: a colour bar added to the live plot later is not drawn by Bokeh
         self.colour_text = pn.pane.HTML("", visible=False, sizing_mode="stretch_width",
                                         styles={"font-size": "0.85em"}, css_classes=["fp-map-colour-text"])
@@ -186,12 +204,17 @@ class EnvelopeView(pn.viewable.Viewer):
                                                height=10, css_classes=["fp-map-progress"])
         self.text = pn.pane.HTML("", sizing_mode="stretch_width", styles={"font-size": "0.85em"},
                                  css_classes=["fp-map-text"])
-        self.layout = pn.Column(self.colour, self.colour_text, self.pane, self.progress, self.text, sizing_mode="stretch_width",
-                                margin=0)
+        self.results_text = pn.pane.HTML("", visible=False, sizing_mode="stretch_width",
+                                         styles={"font-size": "0.85em"}, css_classes=["fp-sweep-results"])
+        self.layout = pn.Column(self.colour, self.panel_select, self.colour_text, self.pane, self.progress, self.text,
+                                self.results_text, sizing_mode="stretch_width", margin=0)
+        self._results_poll = None
+        self._results_version = None
         study.param.watch(self._on_point, ["mach", "altitude_ft"])
         study.param.watch(self._on_surface, ["surface", "info"])
         self.param.watch(self._on_surface, ["start_map"])
         self._on_surface()
+        self.poll_results()
 
     # ------------------------------------------------------------ data
     def _model(self):
@@ -213,41 +236,156 @@ class EnvelopeView(pn.viewable.Viewer):
                 job.grid if job is not None else [])
 
     # ------------------------------------------------------------ sweep outputs
-    def set_sweep_rows(self, rows: list) -> None:
-        """Sweep rows (with ``mach``, ``altitude_ft``) whose numeric outputs the map may colour; ``[]`` removes them."""
-        self._sweep_rows = list(rows or [])
-        names = sweep_map.map_outputs(self._sweep_rows)
-        value = self.colour.value if self.colour.value in names else FLUTTER_COLOUR
-        self.colour.options = [FLUTTER_COLOUR] + names
-        self.colour.value = value
-        self.colour.visible = bool(names)
+    def set_sweep_rows(self, rows: list, source: str = SWEEP_SOURCE, cell: tuple | None = None) -> None:
+        """Rows of ``source`` (with ``mach``, ``altitude_ft``) whose numeric outputs the map may colour.
+
+        Parameters
+        ----------
+        rows : list of dict
+            Sweep rows (the columns of :mod:`freeplay_app.core.results`); ``[]`` removes the source.
+        source : str
+            Where they come from (the colour choice names it).
+        cell : (float, float), optional
+            (Mach step, altitude step [ft]) of the source's whole grid (default: from the rows so far).
+        """
+        rows = list(rows or [])
+        had = bool(self._sources.get(source))
+        if rows:
+            self._sources[source] = {"rows": rows, "cell": cell}
+        else:
+            self._sources.pop(source, None)
+        self._update_colours(first=source if rows and not had else None)
         self._send_sweep()
 
-    def _sweep_data(self):
-        out = self.colour.value
-        if out == FLUTTER_COLOUR or not self._sweep_rows:
-            return ([], None)
-        rows = self._sweep_rows
+    def sweep_rows(self, source: str = SWEEP_SOURCE) -> list:
+        """The rows of ``source`` (all models and surfaces)."""
+        return list((self._sources.get(source) or {}).get("rows", []))
+
+    def _update_colours(self, first: str | None = None) -> None:
+        """The colour choices of every source; a source's first rows show its allowable freeplay (or its
+        first output) unless another output is chosen."""
+        options = {FLUTTER_COLOUR: FLUTTER_COLOUR}
+        for source, src in self._sources.items():
+            for out in sweep_map.map_outputs(src["rows"]):
+                options[f"{sweep_map.output_label(out)} — {source}"] = (source, out)
+        value = self.colour.value if self.colour.value in options.values() else FLUTTER_COLOUR
+        if first is not None and value == FLUTTER_COLOUR:
+            mine = [v for v in options.values() if isinstance(v, tuple) and v[0] == first]
+            pick = [v for v in mine if v[1] == "allowable_freeplay_deg"] or mine
+            if pick:
+                value = pick[0]
+        if options != self.colour.options:
+            self.colour.options = options
+        self.colour.value = value
+        self.colour.visible = len(options) > 1
+
+    def _study_rows(self, rows: list) -> list:
+        """The rows of the study's model (registry name of their ``model``/``element_kind``) and surface."""
+        s = self.study
+        names: dict = {}
+        reg = getattr(s, "_registry", None)
+
+        def model_of(r):
+            key = (r.get("model"), r.get("element_kind"))
+            if key not in names:
+                try:
+                    names[key] = None if key[0] is None else registry_name(key[0], key[1], reg)
+                except (ValueError, KeyError):
+                    names[key] = key[0]
+            return names[key]
+        rows = [r for r in rows if r.get("model") is None or model_of(r) == s.model]
         if any(r.get("surface") is not None for r in rows):
-            rows = [r for r in rows if r.get("surface") == self.study.surface]
-        return (rows, out)
+            rows = [r for r in rows if r.get("surface") == s.surface]
+        return rows
+
+    def _sweep_data(self):
+        """(rows, output, cell) of the heat layer and the rows' description for the colour text."""
+        v = self.colour.value
+        src = self._sources.get(v[0]) if isinstance(v, tuple) else None
+        if src is None:
+            self.panel_select.visible = False
+            return ([], None, None)
+        rows = self._study_rows(src["rows"])
+        groups = sweep_map.panels(rows)
+        if len(groups) > 1:
+            labels = list(groups)
+            if self.panel_select.options != labels:
+                self.panel_select.options = labels
+            if self.panel_select.value not in labels:
+                self.panel_select.value = labels[0]
+            rows = groups[self.panel_select.value]
+        self.panel_select.visible = len(groups) > 1
+        return (rows, v[1], src["cell"])
 
     def _send_sweep(self):
         data = self._sweep_data()
-        rows, out = data
+        rows, out, _ = data
         vals = [r[out] for r in rows if isinstance(r.get(out), (int, float)) and not isinstance(r.get(out), bool)
                 and np.isfinite(r[out])] if out else []
         self.colour_text.visible = out is not None
         if out is not None:
             scale = "RdBu: red → blue" if out == "flutter_margin" else "viridis: dark blue → yellow"
-            rng = f"{min(vals):.3g} … {max(vals):.3g} ({scale})" if vals else "no value at these points"
-            self.colour_text.object = html.escape(f"Colour: {sweep_map.output_label(out)}, {rng}; "
-                                                  f"{len(vals)} of {len(rows)} points with a value")
+            source = self.colour.value[0]
+            if not rows:
+                text = (f"Colour: {sweep_map.output_label(out)}; the {source} has no points of "
+                        f"{self.study.model} / {self.study.surface} (yet)")
+            else:
+                rng = f"{min(vals):.3g} … {max(vals):.3g} ({scale})" if vals else "no value at these points"
+                text = (f"Colour: {sweep_map.output_label(out)}, {rng}; {len(vals)} of {len(rows)} points with a "
+                        f"value ({source})")
+            self.colour_text.object = (f'<span class="fp-map-colour-note" data-cells="{len(vals)}">'
+                                       f'{html.escape(text)}</span>')
         if data != self.sweep_pipe.data:
             self.sweep_pipe.send(data)
 
+    # ------------------------------------------------------------ the server's results folder
+    def poll_results(self) -> None:
+        """Show the server's results folder as it is now (:func:`freeplay_app.results_source.snapshot`);
+        keeps polling (every ``results_poll_s``) until its sweep is complete."""
+        snap = results_source.snapshot()
+        if snap is None:
+            self.results_text.visible = False
+            self._stop_results_polling()
+            return
+        if snap.version != self._results_version:
+            self._results_version = snap.version
+            if snap.error:
+                self.set_sweep_rows([], RESULTS_SOURCE)
+                msg = f"<b>Sweep results not shown: {html.escape(snap.error)}</b>"
+            else:
+                self.set_sweep_rows(snap.rows, RESULTS_SOURCE)
+                models = sorted({str(r.get("model")) for r in snap.rows})
+                state = "complete" if snap.complete else "running or stopped: re-read as it fills"
+                msg = html.escape(f"Sweep results {snap.folder.name}: {len(snap.rows)} of {snap.n_points} points "
+                                  f"({snap.failed} failed; {state}); model {', '.join(models) or '—'}")
+            self.results_text.object = (f'<span class="fp-sweep-results-note" data-rows="{len(snap.rows)}" '
+                                        f'data-complete="{int(snap.complete)}">{msg}</span>')
+            self.results_text.visible = True
+        if snap.complete:
+            self._stop_results_polling()
+        else:
+            self._start_results_polling()
+
+    def _start_results_polling(self):
+        if self._results_poll is not None:
+            return
+        try:
+            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
+                self._results_poll = pn.state.add_periodic_callback(self.poll_results,
+                                                                    period=int(1000 * self.results_poll_s))
+        except Exception:   # no server (a test): poll_results() is called by hand
+            self._results_poll = None
+
+    def _stop_results_polling(self):
+        if self._results_poll is not None:
+            try:
+                self._results_poll.stop()
+            except Exception:
+                pass
+            self._results_poll = None
+
     def _on_surface(self, *_):
-        if self._sweep_rows:
+        if self._sources:
             self._send_sweep()
         try:
             self._show_map()
@@ -287,6 +425,7 @@ class EnvelopeView(pn.viewable.Viewer):
     def close(self) -> None:
         """The session ended: stop polling and let go of its document (the shared map job continues)."""
         self._stop_polling()
+        self._stop_results_polling()
         self._doc = None
         self._job = None
 

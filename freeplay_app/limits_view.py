@@ -18,8 +18,17 @@ Rows fill in as the points arrive: each surface's running minimum over the
 points done so far (marked provisional), then its final row, then the
 combined rows.
 
+Each run that arrives is also a *map row* (:func:`map_row`, in
+:attr:`LimitsTable.map_rows`): the columns of a ``freeplay sweep`` row of the
+``allowable`` analysis (:func:`freeplay_app.core.jobs.allowable_outputs`:
+allowable freeplay, RMS seat acceleration and LCO hinge amplitude at the
+run freeplay …; degrees and feet, as the sweep's case fields), so the
+session's envelope map (:class:`freeplay_app.envelope_view.EnvelopeView`)
+colours the table's points with the code that draws a sweep's results.
+
 :class:`LimitsView` (a ``pn.viewable.Viewer``) shows the controls, a progress
-bar, the table and the CSV download.
+bar, the table and the CSV download, and hands the map rows to the envelope
+map at most every ``map_publish_s`` while the table runs.
 """
 from __future__ import annotations
 
@@ -32,16 +41,18 @@ import time
 import panel as pn
 import param
 
-from . import export
+from . import export, sweep_map
 import models as _models
 
 from .core import case as core_case
 from .core import display
 from .core import jobs, work
 from .core.case import Case
+from .core.sweep import OUTPUTS
+from .envelope_view import LIMITS_SOURCE, EnvelopeView
 from .study import ELEMENT_KINDS, Study
 
-__all__ = ["LimitsTable", "LimitsView", "TABLE_COLUMNS"]
+__all__ = ["LimitsTable", "LimitsView", "TABLE_COLUMNS", "map_row"]
 
 log = logging.getLogger(__name__)
 
@@ -87,6 +98,10 @@ class LimitsTable(param.Parameterized):
     combined = param.Boolean(True, label="Combined limits (all surfaces at once)")
 
     rows = param.List(default=[], precedence=-1, doc="The table (dicts with the keys of TABLE_COLUMNS).")
+    map_rows = param.List(default=[], precedence=-1,
+                          doc="One row per surface and point run so far, with the columns of a sweep row (map_row).")
+    map_cells = param.Dict(default={}, precedence=-1,
+                           doc="Registry model name -> (Mach step, altitude step [ft]) of its grid.")
     progress = param.Number(0.0, bounds=(0, 1), precedence=-1)
     status = param.String("", precedence=-1)
     running = param.Boolean(False, precedence=-1)
@@ -99,6 +114,8 @@ class LimitsTable(param.Parameterized):
         self._progress = (0.0, "")
         self._result = None
         self._partial: list = []
+        self._map_partial: list = []
+        self._cells: dict = {}
         self._task: work.Task | None = None
 
     # ------------------------------------------------------------ compute
@@ -130,26 +147,36 @@ class LimitsTable(param.Parameterized):
         if ex is None:
             from .core.app_cluster import cluster_executor
             ex = cluster_executor()
-        self._partial = []
+        self._partial, self._map_partial, self._cells = [], [], {}
+        map_done: list = []
         for i, name in enumerate(names):
-            kind = core_case.load(name, registry=reg).elements[0].kind
+            model = core_case.load(name, registry=reg)
+            kind = model.elements[0].kind
             bar = _Progress(self, kind, i, len(names))
             case = Case(model=name, freeplay_deg=self.freeplay_deg, duration_s=self.duration_s)
-            live = _LiveRows(kind)
+            live = _LiveRows(kind, name, self.freeplay_deg, self.duration_s)
+            try:        # the map cells of the whole grid (not of the first points to arrive)
+                self._cells = {**self._cells, name: sweep_map.grid_cell(
+                    jobs.envelope_grid_points(model, self.altitude_step_ft))}
+            except ValueError:
+                pass                   # bad settings: jobs.limits says so
             doc = jobs.limits(case, altitude_step_ft=self.altitude_step_ft, combined=self.combined,
                               progress=bar, registry=reg, executor=ex,
-                              on_row=lambda ev, live=live: self._arrived(rows, live, ev))
+                              on_row=lambda ev, live=live: self._arrived(rows, map_done, live, ev))
             rows.extend(_rows(kind, doc))
-            self._partial = list(rows)
+            map_done.extend(live.map_rows())
+            self._partial, self._map_partial = list(rows), list(map_done)
         self._result = rows
         return rows
 
-    def _arrived(self, done_rows: list, live: "_LiveRows", event: dict) -> None:
+    def _arrived(self, done_rows: list, map_done: list, live: "_LiveRows", event: dict) -> None:
         """A result of the running kind arrived: publish the rows so far (read by :meth:`poll`)."""
         if self._task is not None:
             self._task.check()
         live.add(event)
         self._partial = list(done_rows) + live.rows()
+        if event["kind"] == "point":
+            self._map_partial = list(map_done) + live.map_rows()
 
     def start(self) -> bool:
         """Start :meth:`compute` on a background thread (False if one is running)."""
@@ -157,7 +184,8 @@ class LimitsTable(param.Parameterized):
             return False
         self._result = None
         self._progress = (0.0, "starting …")
-        self.param.update(running=True, error="", progress=0.0, status="starting …")
+        self._map_partial, self._cells = [], {}
+        self.param.update(running=True, error="", progress=0.0, status="starting …", map_rows=[], map_cells={})
 
         def run(task):
             t0 = time.perf_counter()
@@ -191,6 +219,10 @@ class LimitsTable(param.Parameterized):
         updates = {"progress": float(min(max(frac, 0.0), 1.0)), "status": text, "running": alive}
         if alive and self._partial != self.rows:
             updates["rows"] = list(self._partial)          # the rows so far (provisional ones marked)
+        if self._cells != self.map_cells:
+            updates["map_cells"] = dict(self._cells)
+        if len(self._map_partial) != len(self.map_rows):
+            updates["map_rows"] = list(self._map_partial)  # each point run so far (also of a cancelled table)
         if not alive and res is None and self._task is not None and self._task.cancelled:
             res = "cancelled"                  # cancelled before it started
         if not alive and res is not None:
@@ -219,15 +251,53 @@ class LimitsTable(param.Parameterized):
         return export.limits_csv(self.rows)
 
 
-class _LiveRows:
-    """The rows of one element kind while its table runs: each surface's running minimum, then its row."""
+def map_row(model: str, kind: str, freeplay_deg: float, duration_s: float, event: dict) -> dict:
+    """The sweep row of the run a ``"point"`` event of :func:`freeplay_app.core.jobs.limits_table` carries.
 
-    def __init__(self, kind: str):
-        self.kind = kind
+    Parameters
+    ----------
+    model : str
+        Registry name of the table's model (e.g. ``"vla-bush"``).
+    kind : str
+        Its element kind.
+    freeplay_deg : float
+        δ0 of the limit runs [deg].
+    duration_s : float
+        Simulated time per run [s].
+    event : dict
+        ``{"kind": "point", "surface", "point": {mach, altitude_ft [ft], speed_m_s, density_kg_m3, gaf_mach,
+        allowable_* outputs}}``.
+
+    Returns
+    -------
+    dict
+        The case fields (``model``, ``element_kind``, ``surface``, ``mach``, ``altitude_ft``, ``freeplay_deg``,
+        ``duration_s``), the common outputs (``point_speed_m_s``, ``point_density_kg_m3``, ``gaf_mach``), the
+        ``allowable`` analysis' outputs and ``status`` / ``error``: a row as :mod:`freeplay_app.core.results`
+        stores it for a sweep of the ``allowable`` analysis over the envelope.
+    """
+    p = event["point"]
+    outputs = {k: p.get(k) for k in OUTPUTS["allowable"]}
+    return {"model": model, "element_kind": kind, "surface": event["surface"], "mach": p["mach"],
+            "altitude_ft": p["altitude_ft"], "freeplay_deg": freeplay_deg, "duration_s": duration_s,
+            "point_speed_m_s": p.get("speed_m_s"), "point_density_kg_m3": p.get("density_kg_m3"),
+            "gaf_mach": p.get("gaf_mach"), **outputs, "status": "ok", "error": None}
+
+
+class _LiveRows:
+    """The rows of one element kind while its table runs: each surface's running minimum, then its row;
+    and the map row of every point run (:func:`map_row`)."""
+
+    def __init__(self, kind: str, model: str = "", freeplay_deg: float = 0.0, duration_s: float = 0.0):
+        self.kind, self.model, self.freeplay_deg, self.duration_s = kind, model, freeplay_deg, duration_s
         self.surfaces: dict = {}           # surface -> row (provisional or final)
+        self.points: dict = {}             # (surface, mach, altitude_ft) -> map row
 
     def add(self, ev: dict) -> None:
         if ev["kind"] == "point":
+            if ev.get("point") is not None:
+                r = map_row(self.model, self.kind, self.freeplay_deg, self.duration_s, ev)
+                self.points[(r["surface"], r["mach"], r["altitude_ft"])] = r
             a = ev["allowable_freeplay_deg"]
             self.surfaces[ev["surface"]] = {
                 "element_kind": self.kind, "surface": ev["surface"], "elements": "",
@@ -240,6 +310,9 @@ class _LiveRows:
 
     def rows(self) -> list:
         return list(self.surfaces.values())
+
+    def map_rows(self) -> list:
+        return list(self.points.values())
 
 
 def _fmt_point(p: dict) -> dict:
@@ -282,12 +355,27 @@ def _rows(kind: str, doc: dict) -> list[dict]:
 
 
 class LimitsView(pn.viewable.Viewer):
-    """Controls, progress bar, table and CSV download of a :class:`LimitsTable` for a session's study."""
+    """Controls, progress bar, table and CSV download of a :class:`LimitsTable` for a session's study.
+
+    Parameters
+    ----------
+    study : Study
+    envelope : EnvelopeView, optional
+        The session's envelope map: gets the table's map rows (source
+        :data:`~freeplay_app.envelope_view.LIMITS_SOURCE`) as they arrive.
+    map_publish_s : float
+        Hand new map rows to the envelope map at most this often while the table runs [s] (the last ones
+        when it stops).
+    """
 
     study = param.ClassSelector(class_=Study, constant=True)
+    envelope = param.ClassSelector(class_=EnvelopeView, default=None, allow_None=True, constant=True)
+    map_publish_s = param.Number(1.0, bounds=(0, 30), precedence=-1)
 
-    def __init__(self, study: Study, **params):
-        super().__init__(study=study, **params)
+    def __init__(self, study: Study, envelope: EnvelopeView | None = None, **params):
+        super().__init__(study=study, envelope=envelope, **params)
+        self._map_pending = False
+        self._map_sent = -math.inf
         self.table = LimitsTable(registry=getattr(study, "_registry", None))
         t = self.table
         W = pn.widgets
@@ -311,6 +399,7 @@ class LimitsView(pn.viewable.Viewer):
                                        variant="outline", disabled=True, css_classes=["fp-limits-csv"])
         self._poll = None
         t.param.watch(self._on_table, ["rows", "progress", "status", "running", "error"])
+        t.param.watch(self._on_map_rows, ["map_rows", "map_cells"])
         study.param.watch(self._on_model, ["model", "info"])
         self._on_model()
         self._on_table()
@@ -329,7 +418,7 @@ class LimitsView(pn.viewable.Viewer):
         ok = info is not None and info.aircraft and fam is not None
         if ok:
             if fam != self.table.family and not self.table.running:
-                self.table.param.update(family=fam, rows=[])
+                self.table.param.update(family=fam, rows=[], map_rows=[], map_cells={})
             kinds = list(core_case.family_members(s.model, s._registry))
             self.table.param.kinds.objects = kinds
             self.table.kinds = [k for k in self.table.kinds if k in kinds] or kinds
@@ -360,9 +449,33 @@ class LimitsView(pn.viewable.Viewer):
             self._poll = None
 
     def _tick(self):
-        if not self.table.poll() and self._poll is not None:
+        alive = self.table.poll()
+        self._publish_map()
+        if not alive and self._poll is not None:
             self._poll.stop()
             self._poll = None
+
+    # ------------------------------------------------------------ the envelope map
+    def _on_map_rows(self, *_):
+        self._map_pending = True
+        self._publish_map(force=not self.table.map_rows)     # a cleared table clears the map at once
+
+    def _publish_map(self, force: bool = False) -> bool:
+        """Hand the table's map rows to the envelope map if new ones wait and ``map_publish_s`` has passed
+        (at once when the table is not running or ``force``); True if sent."""
+        env = self.envelope
+        if env is None or not self._map_pending:
+            return False
+        now = time.monotonic()
+        if not force and self.table.running and now - self._map_sent < self.map_publish_s:
+            return False
+        t = self.table
+        cells = t.map_cells
+        cell = cells.get(self.study.model) or next(iter(cells.values()), None)
+        env.set_sweep_rows(t.map_rows, LIMITS_SOURCE, cell)
+        # (clearing the map does not hold back the first rows of the next table)
+        self._map_pending, self._map_sent = False, (now if t.map_rows else -math.inf)
+        return True
 
     def _on_table(self, *_):
         t = self.table

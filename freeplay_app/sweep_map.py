@@ -22,7 +22,7 @@ from .core.sweep import CASE_FIELDS, COMMON_OUTPUTS, OUTPUT_TYPES
 from .plots import ALTITUDE, MACH           # the envelope axes of the app's map (and the Bokeh backend)
 
 __all__ = ["map_outputs", "panels", "sweep_map", "sweep_map_layout", "map_html", "output_label", "flutter_for_model", "heat_layer",
-           "MAX_PANELS"]
+           "grid_cell", "MAX_PANELS"]
 
 #: the most panels of one map file (one per combination of the other varying case fields)
 MAX_PANELS = 12
@@ -31,10 +31,18 @@ _UNITS = (("_deg", "deg"), ("_g", "g"), ("_m_s", "m/s"), ("_hz", "Hz"), ("_nm", 
 _NOT_PANEL = {"mach", "altitude_ft", "model", "element_kind", "point_id", "point_index"}
 
 
+#: labels that the column name alone would mislead (the allowable analysis' run outputs are at its freeplay δ0)
+_LABELS = {"flutter_margin": "flutter margin (Vf/V - 1)",
+           "allowable_seat_accel_rms_g": "RMS seat acceleration at the run freeplay (g)",
+           "allowable_hinge_amplitude_deg": "LCO hinge amplitude at the run freeplay (deg)",
+           "allowable_frequency_hz": "LCO frequency at the run freeplay (Hz)",
+           "allowable_hinge_moment_nm": "LCO hinge moment at the run freeplay (N m)"}
+
+
 def output_label(name: str) -> str:
     """A label with its unit: ``allowable_freeplay_deg`` → ``allowable freeplay (deg)``."""
-    if name == "flutter_margin":
-        return "flutter margin (Vf/V - 1)"
+    if name in _LABELS:
+        return _LABELS[name]
     for suffix, unit in _UNITS:
         if name.endswith(suffix):
             return f"{name[:-len(suffix)].replace('_', ' ')} ({unit})"
@@ -70,11 +78,27 @@ def _cell(values) -> float:
     return float(d[d > 0].min()) if d.size and (d > 0).any() else 0.0
 
 
-def _cells(pts: list[dict], output: str) -> tuple[list, list]:
+def grid_cell(points) -> tuple[float, float]:
+    """The cell of a Mach × altitude grid: (Mach step, altitude step [ft]), the smallest spacing of ``points``
+    (dicts or objects with ``mach``/``flight_mach`` and ``altitude_ft``; 0.1 / 2500 ft where one value only)."""
+    def get(p, k):
+        return p.get(k) if isinstance(p, dict) else getattr(p, k, None)
+    ms, hs = [], []
+    for p in points:
+        m = get(p, "flight_mach")                # a solver.limits.FlightPoint: its envelope Mach
+        m = get(p, "mach") if m is None else m
+        if m is not None:
+            ms.append(m)
+        if get(p, "altitude_ft") is not None:
+            hs.append(get(p, "altitude_ft"))
+    return (_cell(ms) if ms else 0.0) or 0.1, (_cell(hs) if hs else 0.0) or 2500.0
+
+
+def _cells(pts: list[dict], output: str, cell: tuple | None = None) -> tuple[list, list]:
     """(cells with a finite value, cells without) of rows with ``mach``/``altitude_ft``: ``(x0, y0, x1, y1, value,
-    mach, altitude_ft, note)``, each cell the grid step wide."""
-    dm = _cell([r["mach"] for r in pts]) or 0.1
-    dh = _cell([r["altitude_ft"] for r in pts]) or 2500.0
+    mach, altitude_ft, note)``, each cell the grid step wide (``cell`` = (Mach step, altitude step [ft]) of the
+    whole grid, default: from ``pts``, which may be a grid's first points only)."""
+    dm, dh = cell if cell is not None else grid_cell(pts)
     good, bad = [], []
     for r in pts:
         v = r.get(output)
@@ -86,11 +110,11 @@ def _cells(pts: list[dict], output: str) -> tuple[list, list]:
     return good, bad
 
 
-def heat_layer(rows: list[dict], output: str | None) -> hv.Rectangles:
+def heat_layer(rows: list[dict], output: str | None, cell: tuple | None = None) -> hv.Rectangles:
     """The heat cells of ``output`` alone (one element of a fixed structure, empty for ``output=None``): the
-    layer the app's envelope view draws under its flutter map."""
+    layer the app's envelope view draws under its flutter map (``cell``: as for :func:`grid_cell`)."""
     pts = [r for r in rows if r.get("mach") is not None and r.get("altitude_ft") is not None] if output else []
-    good, _ = _cells(pts, output) if output else ([], [])
+    good, _ = _cells(pts, output, cell) if output else ([], [])
     label = output_label(output) if output else "sweep output"
     vd = [hv.Dimension("value", label=label), "m", "h", "note"]
     return hv.Rectangles(good, [MACH, ALTITUDE, "x1", "y1"], vd).opts(

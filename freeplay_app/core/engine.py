@@ -134,10 +134,6 @@ def _warm_worker() -> dict:
 _FLAGS = {k: k for k in CASE_FIELDS}
 
 
-def _deg(rad):
-    return None if rad is None else math.degrees(rad)
-
-
 def _surface_elements(rc) -> tuple:
     if rc.surface is None:
         return (rc.element,)
@@ -210,11 +206,8 @@ def _allowable(rc) -> dict:
     lim = surface_limits(rc.model, {name: els}, [fp], freeplay_rad=rc.element_freeplay_rad,
                          disturbance=rc.disturbance, duration_s=c.duration_s, dt_s=c.dt_s,
                          formulation=c.formulation, integrator=c.integrator, **rfa_kwargs(c.accept_rfa))[name]
-    r = lim.points[0]
-    return {"allowable_freeplay_deg": _deg(r.allowable_rad), "allowable_status": r.status,
-            "allowable_seat_accel_rms_g": r.acceleration_rms_g, "allowable_frequency_hz": r.frequency_hz,
-            "allowable_hinge_amplitude_deg": math.degrees(r.hinge_amplitude_rad),
-            "allowable_hinge_moment_nm": r.hinge_moment_nm}
+    from .jobs import allowable_outputs
+    return allowable_outputs(lim.points[0])
 
 
 _ANALYSIS = {"lco": _lco, "df": _df, "flutter_margin": _flutter, "allowable": _allowable}

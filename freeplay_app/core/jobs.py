@@ -34,7 +34,7 @@ from .rules import MAX_GRID_POINTS, MAX_MAP_POINTS, MAX_SPEEDS, check, check_cou
 
 __all__ = ["LcoJob", "lco", "lco_summary", "hinge_stiffness_factors", "flutter", "matched_flutter", "df",
            "sweep", "speeds_for", "envelope_map", "envelope_grid_points", "at_points", "flight_points", "limits",
-           "limits_table", "point_fields", "seat_output", "model_summary", "deck_flutter", "envelope_map_points",
+           "limits_table", "point_fields", "allowable_outputs", "seat_output", "model_summary", "deck_flutter", "envelope_map_points",
            "aircraft_sweep_machs", "sweep_speeds", "scale_df_curve", "MatchedFlutterStudy", "rfa_check",
            "model_rfa_check"]
 
@@ -498,6 +498,29 @@ def point_fields(p) -> dict:
             "speed_m_s": p.speed_m_s, "density_kg_m3": p.density_kg_m3, "gaf_mach": p.mach, "label": p.label}
 
 
+def allowable_outputs(r) -> dict:
+    """The outputs of the sweep analysis ``allowable`` (:data:`freeplay_app.core.sweep.OUTPUTS`) of one run.
+
+    Parameters
+    ----------
+    r : solver.limits.PointResult
+        The limit run of one surface at one flight point (freeplay δ0 of the run).
+
+    Returns
+    -------
+    dict
+        ``allowable_freeplay_deg`` [deg] (None: no LCO), ``allowable_status``, ``allowable_seat_accel_rms_g``
+        [g] (RMS pilot-seat acceleration at δ0), ``allowable_frequency_hz`` [Hz], ``allowable_hinge_amplitude_deg``
+        [deg] (LCO hinge amplitude at δ0) and ``allowable_hinge_moment_nm`` [N·m] — the same columns for a
+        ``freeplay sweep`` row and a point of the app's allowable-freeplay table.
+    """
+    return {"allowable_freeplay_deg": None if r.allowable_rad is None else math.degrees(r.allowable_rad),
+            "allowable_status": r.status, "allowable_seat_accel_rms_g": r.acceleration_rms_g,
+            "allowable_frequency_hz": r.frequency_hz,
+            "allowable_hinge_amplitude_deg": math.degrees(r.hinge_amplitude_rad),
+            "allowable_hinge_moment_nm": r.hinge_moment_nm}
+
+
 def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duration_s, executor=None, combined=True,
                  progress=None, combined_tol: float = 1e-3, candidates: str = "critical", dt_s: float = 1e-3,
                  hinge_moment_limit_nm: float | None = None, accept_rfa: bool = False, on_row=None) -> dict:
@@ -537,7 +560,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
     on_row : callable, optional
         ``on_row(event)`` in the calling thread as results arrive: ``{"kind": "point", "surface", "done",
         "total", "allowable_freeplay_deg", "critical": point fields}`` (the surface's running minimum over
-        the points done so far), then ``{"kind": "surface", "row": surface row}`` per surface and
+        the points done so far; ``"point"``: the run that arrived, its point fields and
+        :func:`allowable_outputs`), then ``{"kind": "surface", "row": surface row}`` per surface and
         ``{"kind": "combined", "combined": {...}}`` at the end.
 
     Returns
@@ -565,7 +589,8 @@ def limits_table(model, surfaces, points, freeplay_rad, disturbance_for, duratio
                 "allowable_freeplay_deg": None if best is None else math.degrees(best.allowable_rad),
                 "critical": point_fields(None if best is None else best.point),
                 "seat_accel_rms_g": None if best is None else best.acceleration_rms_g,
-                "frequency_hz": None if best is None else best.frequency_hz})
+                "frequency_hz": None if best is None else best.frequency_hz,
+                "point": {**point_fields(r.point), **allowable_outputs(r)}})
     lims = surface_limits(model, groups, points, freeplay_rad=freeplay_rad, disturbance=disturbance_for(freeplay_rad),
                           duration_s=duration_s, executor=executor, progress=progress, on_point=on_point, **run_kw)
     runs = len(groups) * len(points)

@@ -32,17 +32,30 @@ def test_map_panels_cells_and_flutter_marks():
 
 def test_envelope_view_colours_a_sweep_output():
     pytest.importorskip("panel")
-    from freeplay_app.envelope_view import FLUTTER_COLOUR, EnvelopeView
+    from freeplay_app.envelope_view import FLUTTER_COLOUR, SWEEP_SOURCE, EnvelopeView
     from freeplay_app.study import APP_DEFAULT, Study
     view = EnvelopeView(Study(run_sweep=False, **APP_DEFAULT))
-    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None)
+    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None, None)
     view.set_sweep_rows(ROWS)
-    assert view.colour.visible and view.colour.options == [FLUTTER_COLOUR, "allowable_freeplay_deg"]
-    view.colour.value = "allowable_freeplay_deg"
-    rows, out = view.sweep_pipe.data
+    key = (SWEEP_SOURCE, "allowable_freeplay_deg")
+    assert view.colour.visible and view.colour.options == {FLUTTER_COLOUR: FLUTTER_COLOUR,
+                                                           "allowable freeplay (deg) — sweep": key}
+    assert view.colour.value == key                       # a source's first rows show its allowable freeplay
+    view.colour.value = FLUTTER_COLOUR
+    assert view.sweep_pipe.data == ([], None, None)
+    view.colour.value = key
+    rows, out, cell = view.sweep_pipe.data
     assert out == "allowable_freeplay_deg" and {r["surface"] for r in rows} == {view.study.surface} == {"elevator"}
     assert view.colour_text.visible and "0.2 … 0.2" in view.colour_text.object and "1 of 2 points" in \
         view.colour_text.object
     hv.render(view.pane.object)
+    # rows differing in more than the point (here the freeplay): one panel at a time
+    view.set_sweep_rows([dict(r, freeplay_deg=f, allowable_freeplay_deg=f * (r["allowable_freeplay_deg"] or 0))
+                         for r in ROWS for f in (1.0, 2.0)])
+    assert view.panel_select.visible and view.panel_select.options == ["freeplay_deg 1.0", "freeplay_deg 2.0"]
+    view.panel_select.value = "freeplay_deg 2.0"
+    rows, out, _ = view.sweep_pipe.data
+    assert {r["freeplay_deg"] for r in rows} == {2.0} and len(rows) == 2
     view.set_sweep_rows([])
-    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None)
+    assert not view.colour.visible and not view.colour_text.visible and view.sweep_pipe.data == ([], None, None)
+    assert not view.panel_select.visible
