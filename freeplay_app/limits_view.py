@@ -379,11 +379,11 @@ class LimitsView(pn.viewable.Viewer):
         self.table = LimitsTable(registry=getattr(study, "_registry", None))
         t = self.table
         W = pn.widgets
-        self.w_kinds = W.CheckBoxGroup.from_param(t.param.kinds, inline=True)
-        self.w_step = W.FloatInput.from_param(t.param.altitude_step_ft, width=160)
-        self.w_fp = W.FloatInput.from_param(t.param.freeplay_deg, width=160)
-        self.w_dur = W.FloatInput.from_param(t.param.duration_s, width=160)
-        self.w_comb = W.Checkbox.from_param(t.param.combined)
+        self.w_kinds = W.CheckBoxGroup.from_param(t.param.kinds, inline=True, css_classes=["fp-limits-kinds"])
+        self.w_step = W.FloatInput.from_param(t.param.altitude_step_ft, width=160, css_classes=["fp-limits-step"])
+        self.w_fp = W.FloatInput.from_param(t.param.freeplay_deg, width=160, css_classes=["fp-limits-freeplay"])
+        self.w_dur = W.FloatInput.from_param(t.param.duration_s, width=160, css_classes=["fp-limits-duration"])
+        self.w_comb = W.Checkbox.from_param(t.param.combined, css_classes=["fp-limits-combined"])
         self.b_run = W.Button(label="Compute over the envelope", color="primary", css_classes=["fp-limits-run"])
         self.b_cancel = W.Button(label="Cancel", color="warning", disabled=True, css_classes=["fp-limits-cancel"])
         self.b_run.on_click(lambda *_: self.start())

@@ -3,7 +3,7 @@
 They read the page's Bokeh documents: nothing of the app depends on them.
 """
 
-__all__ = ["RUN_PLOTTED_JS", "PLOT_BOXES_JS"]
+__all__ = ["RUN_PLOTTED_JS", "PLOT_BOXES_JS", "HEAT_CELLS_JS"]
 
 #: true when the run plots of the page (hinge rotation, acceleration) have data — the aircraft's first screen
 RUN_PLOTTED_JS = """() => {
@@ -55,4 +55,21 @@ PLOT_BOXES_JS = """() => {
     }
   });
   return {frames: frames, legends: legends};
+}"""
+
+#: the coloured cells of the envelope map's heat layer (freeplay_app/sweep_map.py ``heat_layer``: a data source
+#: with columns ``value``, ``m``, ``h``, ``note``): the number of cells with a finite value in the page's Bokeh
+#: documents (the largest such source; 0 if none)
+HEAT_CELLS_JS = """() => {
+  if (!window.Bokeh || !Bokeh.documents.length) return 0;
+  let best = 0;
+  for (const doc of Bokeh.documents) for (const m of doc.all_models) {
+    if (m.data === undefined || m.selected === undefined) continue;
+    const d = m.data;
+    if (d['value'] === undefined || d['m'] === undefined || d['h'] === undefined || d['note'] === undefined) continue;
+    let n = 0;
+    for (const v of d['value']) if (v !== null && Number.isFinite(Number(v))) n += 1;
+    best = Math.max(best, n);
+  }
+  return best;
 }"""
