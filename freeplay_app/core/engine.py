@@ -461,6 +461,7 @@ def run_sweep(defn: SweepDefinition, results_dir, *, scheduler: str | None = Non
     finally:
         sink.flush()
     if folder is not None:
+        folder.compact()               # the run ended: its part files merged into one (results.py)
         rows = read_rows(folder.folder)
     else:
         rows = sorted(sink.rows, key=lambda r: r["point_index"])

@@ -7,6 +7,14 @@ Layout::
       manifest.json        schema, definition hash, model fingerprints, code version, created time, resumes
       parts/part-00000-<hex>.parquet ...   rows, written as they arrive (each file written atomically)
 
+When a sweep run ends, :meth:`ResultsFolder.compact` merges the part files
+into one (``part-<n>-<hex>.parquet`` whose Parquet metadata lists the parts it
+replaces): the merged file is written under a temporary name and renamed —
+the commit point — and only then are the parts it replaces deleted.  A
+reader ignores a replaced part that a crash left behind (and the next
+:func:`open_results` deletes it), so a folder is never without a row nor
+with a row twice, whatever moment a crash hits.
+
 One row per point: ``point_id``, ``point_index`` (its place in
 :func:`freeplay_app.core.sweep.points`), the point's case fields (interface
 units; a per-surface freeplay mapping as JSON text), the kept outputs,
@@ -21,6 +29,7 @@ Readers other modules code against: :func:`read_manifest`, :func:`read_rows`,
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -38,6 +47,8 @@ SCHEMA_VERSION = 1
 _MANIFEST = "manifest.json"
 _DEFINITION = "definition.json"
 _PARTS = "parts"
+#: key of a merged part's Parquet metadata: JSON list of the part file names it replaces
+_REPLACES = b"freeplay.replaces"
 
 
 class ResultsError(ValueError):
@@ -123,9 +134,35 @@ def read_definition(folder) -> SweepDefinition:
         raise ResultsError(f"results {str(folder)!r}: {_DEFINITION} is unreadable ({exc})") from None
 
 
-def _part_files(folder) -> list[Path]:
+def _all_part_files(folder) -> list[Path]:
     d = Path(folder) / _PARTS
     return sorted(d.glob("part-*.parquet")) if d.is_dir() else []
+
+
+def _replaced(files: list[Path]) -> set[str]:
+    """Names of the part files that a merged part among ``files`` replaces (left behind by a crash)."""
+    import pyarrow.parquet as pq
+    out: set[str] = set()
+    for f in files:
+        try:
+            meta = pq.read_schema(f).metadata or {}
+        except FileNotFoundError:
+            continue
+        except Exception:            # a damaged file: read_table names it
+            continue
+        if _REPLACES in meta:
+            try:
+                out.update(json.loads(meta[_REPLACES].decode("utf-8")))
+            except (ValueError, UnicodeDecodeError):
+                continue
+    return out
+
+
+def _part_files(folder) -> list[Path]:
+    """The part files holding the folder's rows (without those a merged part replaces)."""
+    files = _all_part_files(folder)
+    gone = _replaced(files)
+    return [f for f in files if f.name not in gone]
 
 
 def read_table(folder):
@@ -140,10 +177,36 @@ def read_table(folder):
     pa = _pa()
     man = read_manifest(folder)
     schema = pa.schema([pa.field(n, pa.type_for_alias(t)) for n, t in man["columns"]])
+    for attempt in range(3):
+        try:
+            tables = _read_parts(folder, schema)
+            break
+        except FileNotFoundError:
+            # a part deleted between listing and reading: a compaction committed meanwhile; list again
+            if attempt == 2:
+                raise ResultsError(f"results {str(folder)!r}: its part files keep changing while read; "
+                                   f"try again") from None
+    t = pa.concat_tables(tables) if tables else schema.empty_table()
+    if t.num_rows:
+        import pyarrow.compute as pc
+        t = t.take(pc.sort_indices(t, [("point_index", "ascending")]))
+        ids = t.column("point_id").to_pylist()
+        if len(set(ids)) != len(ids):
+            raise ResultsError(f"results {str(folder)!r}: a point appears twice in the part files; "
+                               f"refusing to use the folder")
+    return t
+
+
+def _read_parts(folder, schema) -> list:
+    """The part files as tables of ``schema`` (FileNotFoundError if one vanished while read)."""
+    import pyarrow.parquet as pq
+    pa = _pa()
     tables = []
     for f in _part_files(folder):
         try:
             t = pq.read_table(f)
+        except FileNotFoundError:
+            raise
         except Exception as exc:          # any damage of a part file: refused, named
             raise ResultsError(f"results {str(folder)!r}: part file {f.name} is corrupt ({type(exc).__name__}: "
                                f"{exc}); refusing to use the folder") from None
@@ -155,15 +218,7 @@ def read_table(folder):
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as exc:
             raise ResultsError(f"results {str(folder)!r}: part file {f.name} does not match the manifest's "
                                f"types ({exc})") from None
-    t = pa.concat_tables(tables) if tables else schema.empty_table()
-    if t.num_rows:
-        import pyarrow.compute as pc
-        t = t.take(pc.sort_indices(t, [("point_index", "ascending")]))
-        ids = t.column("point_id").to_pylist()
-        if len(set(ids)) != len(ids):
-            raise ResultsError(f"results {str(folder)!r}: a point appears twice in the part files; "
-                               f"refusing to use the folder")
-    return t
+    return tables
 
 
 def read_rows(folder) -> list[dict]:
@@ -216,6 +271,40 @@ class ResultsFolder:
         os.replace(tmp, d / name)
         self.done_ids.update(r["point_id"] for r in rows)
 
+    def compact(self) -> int:
+        """Merge the part files into one (when a sweep run ends); returns the number of files merged.
+
+        The rows are read with :func:`read_table` (a damaged folder raises :class:`ResultsError`, nothing
+        changes), written ordered by ``point_index`` to a temporary file and renamed to a new part name —
+        from then on it holds the rows — and the parts it replaces (named in its metadata) are deleted.
+        Nothing happens with fewer than two part files.
+        """
+        import pyarrow.parquet as pq
+        _remove_replaced(self.folder)
+        files = _part_files(self.folder)
+        if len(files) < 2:
+            return 0
+        table = read_table(self.folder)
+        names = [f.name for f in files]
+        meta = dict(table.schema.metadata or {})
+        meta[_REPLACES] = json.dumps(names).encode("utf-8")
+        table = table.replace_schema_metadata(meta)
+        d = self.folder / _PARTS
+        name = f"part-{len(_all_part_files(self.folder)):05d}-{uuid.uuid4().hex[:8]}.parquet"
+        tmp = d / f".{name}.tmp"
+        pq.write_table(table, tmp)
+        os.replace(tmp, d / name)               # the commit point: the merged part replaces the others
+        _remove_replaced(self.folder)
+        return len(names)
+
+
+def _remove_replaced(folder) -> None:
+    """Delete the part files a merged part replaces (left behind by a compaction that was interrupted)."""
+    files = _all_part_files(folder)
+    for name in _replaced(files):
+        with contextlib.suppress(FileNotFoundError):
+            (Path(folder) / _PARTS / name).unlink()
+
 
 def open_results(folder, defn: SweepDefinition, pts: list[dict], fingerprints: Mapping) -> ResultsFolder:
     """Create or resume the results folder of ``defn`` (points ``pts``, model ``fingerprints``).
@@ -245,6 +334,7 @@ def open_results(folder, defn: SweepDefinition, pts: list[dict], fingerprints: M
             raise ResultsError(f"results {str(folder)!r}: the manifest's columns differ from this definition's; "
                                f"refusing to use the folder")
         t = read_table(folder)
+        _remove_replaced(folder)                # what an interrupted compaction left behind
         done = set(t.column("point_id").to_pylist())
         ver = code_version()
         if ver != man.get("code_version"):

@@ -68,6 +68,8 @@ def test_resume_computes_only_the_missing_points(tmp_path):
     r = run_sweep(d, tmp_path / "res", serial=True, progress=lambda done, total: calls.append((done, total)))
     assert (r.computed, r.skipped) == (8, 4)
     assert calls[0] == (4, 12) and calls[-1] == (12, 12)
+    # the interrupted run's part and this run's, merged into one when the run ended
+    assert len(list((tmp_path / "res" / "parts").glob("part-*.parquet"))) == 1
     same_rows(r.rows, full.rows)
     assert [row["point_id"] for row in r.rows] == [row["point_id"] for row in full.rows]
     r3 = run_sweep(d, tmp_path / "res", serial=True)
@@ -126,6 +128,53 @@ def test_corrupt_folder_is_refused_and_kept(tmp_path):
     with pytest.raises(ResultsError, match="manifest.json is corrupt"):
         run_sweep(d, folder, serial=True)
     assert (folder / "manifest.json").read_text() == "{not json"
+
+
+def test_compaction_merges_the_parts_and_survives_a_crash_at_any_step(tmp_path):
+    import shutil
+    from freeplay_app.core.sweep import points
+    d = small(speeds=(8.0, 10.0, 12.0))
+    pts = points(d)
+    fps = {"model": "0" * 40}
+    folder = results.open_results(tmp_path / "res", d, pts, fps)
+    for i, p in enumerate(pts):                      # one part file per row, as a slow sweep writes them
+        folder.write([{**p, "point_index": i, "allowable_freeplay_deg": 0.1 * i, "status": "ok", "error": None}])
+    parts = tmp_path / "res" / "parts"
+    before = sorted(parts.glob("part-*.parquet"))
+    rows = results.read_rows(tmp_path / "res")
+    assert len(before) == len(pts) == len(rows) == 6
+    saved = tmp_path / "saved"
+    shutil.copytree(parts, saved)
+    # a crash after writing a merged file but before renaming it: a temporary file, ignored
+    (parts / ".part-00099-cccccccc.parquet.tmp").write_bytes(before[0].read_bytes())
+    same_rows(results.read_rows(tmp_path / "res"), rows)
+    (parts / ".part-00099-cccccccc.parquet.tmp").unlink()
+    assert folder.compact() == 6
+    after = sorted(parts.glob("part-*.parquet"))
+    assert len(after) == 1 and not list(parts.glob(".*.tmp"))
+    same_rows(results.read_rows(tmp_path / "res"), rows)
+    man = json.loads((tmp_path / "res" / "manifest.json").read_text())
+    assert man == results.read_manifest(tmp_path / "res") and man["n_points"] == 6
+    # a crash after the rename, before the replaced parts were deleted: they are ignored, then removed
+    for f in saved.iterdir():
+        shutil.copy(f, parts / f.name)
+    assert len(list(parts.glob("part-*.parquet"))) == 7
+    same_rows(results.read_rows(tmp_path / "res"), rows)             # no point twice
+    again = results.open_results(tmp_path / "res", d, pts, fps)       # resume: everything done, leftovers gone
+    assert again.done_ids == {r["point_id"] for r in rows}
+    assert sorted(parts.glob("part-*.parquet")) == after
+    # a later run's new rows and the merged part merge again; a single part is left alone
+    assert again.compact() == 0
+    (parts / after[0].name).rename(parts / "part-00000-aaaaaaaa.parquet")
+    assert len(results.read_rows(tmp_path / "res")) == 6
+    with pytest.raises(ResultsError, match="is corrupt"):              # a damaged part: refused, nothing changes
+        (parts / "part-00009-bbbbbbbb.parquet").write_bytes(b"junk")
+        again.compact()
+    assert sorted(p.name for p in parts.glob("part-*.parquet")) == ["part-00000-aaaaaaaa.parquet",
+                                                                    "part-00009-bbbbbbbb.parquet"]
+    # a merged part listing a part that is not on disk any more (the normal case after a clean compaction)
+    (parts / "part-00009-bbbbbbbb.parquet").unlink()
+    same_rows(results.read_rows(tmp_path / "res"), rows)
 
 
 def test_all_analyses_on_one_point():
