@@ -46,11 +46,12 @@ import models as _models
 
 from .core import case as core_case
 from .core import display
-from .core import jobs, work
+from .core import jobs
 from .core.case import Case
 from .core.sweep import OUTPUTS
 from .envelope_view import LIMITS_SOURCE, EnvelopeView
 from .study import ELEMENT_KINDS, Study
+from .task_card import BackgroundJob, TaskCard
 
 __all__ = ["LimitsTable", "LimitsView", "TABLE_COLUMNS", "map_row"]
 
@@ -77,7 +78,7 @@ class _Progress:
                                 f"{self.kind}: {self.phase or 'runs'} {done}/{total}")
 
 
-class LimitsTable(param.Parameterized):
+class LimitsTable(BackgroundJob):
     """The allowable-freeplay table of an aircraft family over its envelope.
 
     Parameters
@@ -102,21 +103,14 @@ class LimitsTable(param.Parameterized):
                           doc="One row per surface and point run so far, with the columns of a sweep row (map_row).")
     map_cells = param.Dict(default={}, precedence=-1,
                            doc="Registry model name -> (Mach step, altitude step [ft]) of its grid.")
-    progress = param.Number(0.0, bounds=(0, 1), precedence=-1)
-    status = param.String("", precedence=-1)
-    running = param.Boolean(False, precedence=-1)
-    error = param.String("", precedence=-1)
 
     def __init__(self, registry=None, executor=None, **params):
         super().__init__(**params)
         self._registry = registry
         self._executor = executor
-        self._progress = (0.0, "")
-        self._result = None
         self._partial: list = []
         self._map_partial: list = []
         self._cells: dict = {}
-        self._task: work.Task | None = None
 
     # ------------------------------------------------------------ compute
     def model_names(self) -> list[str]:
@@ -125,7 +119,7 @@ class LimitsTable(param.Parameterized):
         return [members[k] for k in self.kinds if k in members]
 
     def compute(self) -> list[dict]:
-        """Compute the table in the calling thread; returns (and stores in ``_result``) the rows.
+        """Compute the table in the calling thread; returns the rows.
 
         Raises
         ------
@@ -166,7 +160,6 @@ class LimitsTable(param.Parameterized):
             rows.extend(_rows(kind, doc))
             map_done.extend(live.map_rows())
             self._partial, self._map_partial = list(rows), list(map_done)
-        self._result = rows
         return rows
 
     def _arrived(self, done_rows: list, map_done: list, live: "_LiveRows", event: dict) -> None:
@@ -182,69 +175,33 @@ class LimitsTable(param.Parameterized):
         """Start :meth:`compute` on a background thread (False if one is running)."""
         if self._task is not None and not self._task.done:
             return False
-        self._result = None
-        self._progress = (0.0, "starting …")
         self._map_partial, self._cells = [], {}
-        self.param.update(running=True, error="", progress=0.0, status="starting …", map_rows=[], map_cells={})
 
         def run(task):
             t0 = time.perf_counter()
-            try:
-                self.compute()
-                self._progress = (1.0, f"done in {time.perf_counter() - t0:.0f} s")
-            except work.Cancelled:
-                self._result = "cancelled"
-            except (ValueError, KeyError) as exc:
-                self._result = ValueError(exc.args[0] if exc.args else str(exc))
-            except Exception as exc:   # reported as a message, never a traceback
-                log.exception("allowable-freeplay table failed")
-                self._result = RuntimeError(f"{type(exc).__name__}: {exc}")
-        self._task = work.worker("background").submit(run, name="allowable-freeplay table",
-                                                      group=("limits", id(self)))
-        return True
+            rows = self.compute()
+            self._progress = (1.0, f"done in {time.perf_counter() - t0:.0f} s")
+            return rows
+        return self._submit(run, "allowable-freeplay table", ("limits", id(self)), map_rows=[], map_cells={})
 
-    def cancel(self) -> None:
-        """Stop after the current run."""
-        if self._task is not None:
-            self._task.cancel()
-
-    def poll(self) -> bool:
-        """Publish the worker's progress and result in the parameters (call from the UI thread).
-
-        Returns True while the worker is running.
-        """
-        frac, text = self._progress
-        alive = self._task is not None and not self._task.done
-        res = self._result
-        updates = {"progress": float(min(max(frac, 0.0), 1.0)), "status": text, "running": alive}
+    def _publish(self, alive: bool) -> dict:
+        updates = {}
         if alive and self._partial != self.rows:
             updates["rows"] = list(self._partial)          # the rows so far (provisional ones marked)
         if self._cells != self.map_cells:
             updates["map_cells"] = dict(self._cells)
         if len(self._map_partial) != len(self.map_rows):
             updates["map_rows"] = list(self._map_partial)  # each point run so far (also of a cancelled table)
-        if not alive and res is None and self._task is not None and self._task.cancelled:
-            res = "cancelled"                  # cancelled before it started
-        if not alive and res is not None:
-            if res == "cancelled":
-                updates.update(status="cancelled", progress=0.0)
-            elif isinstance(res, Exception):
-                updates.update(error=str(res), status="failed")
-            else:
-                updates.update(rows=list(res))
-            self._result = None
-        self.param.update(**updates)
-        return alive
+        return updates
 
-    def wait(self, timeout_s: float | None = None) -> None:
-        """Wait for the worker and publish (tests)."""
-        if self._task is not None:
-            import concurrent.futures
-            try:
-                self._task.future.result(timeout_s)
-            except (concurrent.futures.TimeoutError, concurrent.futures.CancelledError, work.Cancelled):
-                pass
-        self.poll()
+    def _finished(self, value) -> dict:
+        return {"rows": list(value)}
+
+    def _failed(self, exc: BaseException) -> str:
+        if isinstance(exc, (ValueError, KeyError)):        # bad settings: their message
+            return str(exc.args[0] if exc.args else exc)
+        log.error("allowable-freeplay table failed", exc_info=exc)
+        return f"{type(exc).__name__}: {exc}"
 
     def csv(self) -> str:
         """The table as CSV (:func:`freeplay_app.export.limits_csv`)."""
@@ -385,19 +342,17 @@ class LimitsView(pn.viewable.Viewer):
         self.w_dur = W.FloatInput.from_param(t.param.duration_s, width=160, css_classes=["fp-limits-duration"])
         self.w_comb = W.Checkbox.from_param(t.param.combined, css_classes=["fp-limits-combined"])
         self.b_run = W.Button(label="Compute over the envelope", color="primary", css_classes=["fp-limits-run"])
-        self.b_cancel = W.Button(label="Cancel", color="warning", disabled=True, css_classes=["fp-limits-cancel"])
         self.b_run.on_click(lambda *_: self.start())
-        self.b_cancel.on_click(lambda *_: self.table.cancel())
-        self.bar = pn.indicators.Progress(value=0, max=1000, bar_color="info", sizing_mode="stretch_width", height=14,
-                                          css_classes=["fp-limits-progress"])
-        self.text = pn.pane.HTML("", css_classes=["fp-limits-status"], sizing_mode="stretch_width")
+        # progress bar, status line and Cancel: the app's task card (freeplay_app/task_card.py)
+        self.card = TaskCard(t, "fp-limits", flag="done", idle="not computed yet",
+                             done=lambda: bool(t.rows) and not t.running, watch=("rows",), on_tick=self._publish_map)
+        self.b_cancel, self.bar, self.text = self.card.b_cancel, self.card.bar, self.card.text
         self.alert = pn.pane.Alert("", alert_type="warning", visible=False, sizing_mode="stretch_width")
         self.grid = W.Tabulator(self._frame([]), disabled=True, show_index=False, sizing_mode="stretch_width",
                                 css_classes=["fp-limits-table"], layout="fit_data_table")
         self.download = W.FileDownload(callback=lambda: io.StringIO(self.table.csv()), filename="allowable_freeplay.csv",
                                        label="Allowable freeplay table (CSV)", color="primary",
                                        variant="outline", disabled=True, css_classes=["fp-limits-csv"])
-        self._poll = None
         t.param.watch(self._on_table, ["rows", "progress", "status", "running", "error"])
         t.param.watch(self._on_map_rows, ["map_rows", "map_cells"])
         study.param.watch(self._on_model, ["model", "info"])
@@ -431,29 +386,12 @@ class LimitsView(pn.viewable.Viewer):
         """Start the table in the background (and poll its progress)."""
         if not self.table.start():
             return
-        self.b_run.disabled, self.b_cancel.disabled = True, False
-        try:
-            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
-                self._poll = pn.state.add_periodic_callback(self._tick, period=500)
-        except Exception:
-            self._poll = None
+        self.b_run.disabled = True
+        self.card.start_polling()
 
     def close(self) -> None:
         """The session ended: cancel its table (stops after the current run) and stop polling."""
-        self.table.cancel()
-        if self._poll is not None:
-            try:
-                self._poll.stop()
-            except Exception:
-                pass
-            self._poll = None
-
-    def _tick(self):
-        alive = self.table.poll()
-        self._publish_map()
-        if not alive and self._poll is not None:
-            self._poll.stop()
-            self._poll = None
+        self.card.close()
 
     # ------------------------------------------------------------ the envelope map
     def _on_map_rows(self, *_):
@@ -479,15 +417,10 @@ class LimitsView(pn.viewable.Viewer):
 
     def _on_table(self, *_):
         t = self.table
-        self.bar.value = int(1000 * t.progress)
-        self.bar.bar_color = "danger" if t.error else ("success" if (t.rows and not t.running) else "info")
         done = bool(t.rows) and not t.running
-        self.text.object = (f'<span class="fp-limits" data-done="{int(done)}">'
-                            f'{html.escape(t.status or "not computed yet")}</span>')
         if t.error:
             self.alert.object, self.alert.visible = html.escape(t.error), True
         self.b_run.disabled = t.running
-        self.b_cancel.disabled = not t.running
         self.download.disabled = not t.rows
         frame = self._frame(t.rows)
         if self.grid.value is None or done or not frame.equals(self.grid.value):

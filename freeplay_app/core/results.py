@@ -173,7 +173,6 @@ def read_table(folder):
     ResultsError
         The manifest or a part file is unreadable, or a part's columns differ from the manifest's.
     """
-    import pyarrow.parquet as pq
     pa = _pa()
     man = read_manifest(folder)
     schema = pa.schema([pa.field(n, pa.type_for_alias(t)) for n, t in man["columns"]])

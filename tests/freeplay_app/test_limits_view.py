@@ -78,7 +78,7 @@ def test_live_rows_reach_the_heat_layer_throttled_and_follow_the_study(study):
     # four arrivals while running: the first was sent, the rest wait for map_publish_s
     assert sent[-1] == 1 and env.sweep_rows(LIMITS_SOURCE) and len(env.sweep_rows(LIMITS_SOURCE)) == 1
     t.running = False
-    view._tick()                                   # the table stopped: what waited is sent at once
+    view.card.tick()                                   # the table stopped: what waited is sent at once
     assert len(env.sweep_rows(LIMITS_SOURCE)) == 4 and sent.count(4) == 1
     # the map shows the allowable freeplay of the study's surface (elevator), in cells of the table's grid
     assert env.colour.visible and env.colour.value == (LIMITS_SOURCE, "allowable_freeplay_deg")
@@ -123,7 +123,7 @@ def test_a_small_table_fills_the_map_with_its_runs(study):
     t.param.update(kinds=["bush"], altitude_step_ft=15000.0, duration_s=0.5, combined=False)
     assert view.table.start()
     t.wait(600)
-    view._tick()
+    view.card.tick()
     assert not t.error and t.status.startswith("done"), t.status
     grid = envelope_grid_points(models.build_cached("vla-bush"), 15000.0)
     rows = env.sweep_rows(LIMITS_SOURCE)
