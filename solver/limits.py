@@ -15,7 +15,10 @@ Combined freeplay (all surfaces at once), two definitions:
 
 * ``"fixed-tightest"`` (thesis 5.2.4/5.3.4): the tightest surface stays at
   its own limit and the others' freeplays, scaled together by a factor f, are
-  lowered until the criterion holds (bisection on f);
+  lowered until the criterion holds: the largest f with a(f) ≤ 0.12 g to a
+  relative tolerance (1e-3) — the definition of a bisection on f, reached by
+  safeguarded false position (:func:`_fixed_search`) in about a third of a
+  bisection's runs;
 * ``"uniform"``: all surfaces at their own limits scaled by one factor,
   which by homogeneity is 0.12 g / a_rms(all at their limits) — one run.
 
@@ -395,7 +398,7 @@ def combined_limit(model: ModalModel, limits: dict, point: FlightPoint, method: 
     tightest *surface* stays at its limit).  A ``hinge``/``pulse``
     disturbance without an element acts on the tightest surface's first
     element.  See the module docstring for the two methods.  A configuration
-    is run once (the bisection's last bracket, which is the result, is not
+    is run once (the search's last bracket, which is the result, is not
     run again): ``runs`` counts the runs made.
     """
     if method not in ("fixed-tightest", "uniform"):
@@ -429,58 +432,102 @@ def _checked_limits(model, limits, groups):
     return lim, groups
 
 
-_FLOOR = 1e-6       #: smallest factor on the other surfaces of the fixed-tightest bisection
+_FLOOR = 1e-6       #: smallest factor on the other surfaces of the fixed-tightest search
 
 
 def _fixed_search(limit_g: float, tol: float, has_others: bool):
-    """The fixed-tightest search as a generator: yields a factor f on the other surfaces' limits, receives
-    the RMS acceleration [g] with them at f (the tightest at its limit); returns (f, note, acceleration)."""
-    a1 = yield 1.0
+    """The fixed-tightest search as a generator: yields ``(f, guess)`` — a factor f on the other surfaces'
+    limits and a guess of its outcome (for speculation only, :func:`_replay`) — and receives the RMS
+    acceleration [g] with them at f (the tightest at its limit); returns (f, note, acceleration).
+
+    The answer is defined as by a bisection: the largest f found with a(f) ≤ limit in a final bracket
+    [lo, hi] with a(hi) > limit and hi − lo ≤ tol·hi (lo = the floor :data:`_FLOOR` counts as meeting the
+    criterion when a(floor) < limit·(1 + tol)).  The bracket is shrunk by safeguarded false position
+    (:func:`_next_factor`): Illinois steps on g(f) = a(f) − limit, a bisection step (geometric while
+    hi/lo > 2) whenever the last two steps together did not halve the bracket, every trial kept
+    ≥ tol·hi/4 inside it — a bounded number of runs, on monotone criteria within tol·hi of a bisection's
+    answer and on average in ~40 % of its runs (``tests/solver/test_limits_cache.py``).
+    """
+    a1 = yield 1.0, 2 * limit_g + 1
     if a1 <= limit_g or not has_others:
         f, note = 1.0, "the surfaces at their own limits together still meet the criterion"
-    elif (yield _FLOOR) >= limit_g * (1 + tol):
-        f = 0.0
-        note = "the tightest surface at its limit alone exceeds the criterion when combined; others need no freeplay"
     else:
-        lo, hi = _FLOOR, 1.0
-        while hi - lo > tol * hi:
-            mid = 0.5 * (lo + hi)
-            if (yield mid) > limit_g:
-                hi = mid
-            else:
-                lo = mid
-        f = lo
-        note = f"others lowered to {f:.4g} x their own limits (bisection, tolerance {tol:g})"
-    a = yield f
+        a0 = yield _FLOOR, 0.0
+        if a0 >= limit_g * (1 + tol):
+            f = 0.0
+            note = ("the tightest surface at its limit alone exceeds the criterion when combined; "
+                    "others need no freeplay")
+        else:
+            lo, hi = _FLOOR, 1.0
+            g_lo, g_hi = min(a0 - limit_g, 0.0), a1 - limit_g      # g_lo ≤ 0 < g_hi
+            last, n, widths = 0, 0, [hi - lo]
+            while hi - lo > tol * hi:
+                # a bisection step when the last two steps did not halve the bracket together
+                bisect = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
+                mid = _next_factor(lo, hi, g_lo, g_hi, tol, bisect, (hi if last > 0 else lo) if last else None)
+                a = yield mid, (limit_g + g_hi if last > 0 else limit_g + g_lo)
+                n += 1
+                g = a - limit_g
+                if g > 0:
+                    hi, g_hi = mid, g
+                    if last > 0:
+                        g_lo *= 0.5                       # Illinois: the kept end's value halved
+                    last = 1
+                else:
+                    lo, g_lo = mid, g
+                    if last < 0:
+                        g_hi *= 0.5
+                    last = -1
+                widths.append(hi - lo)
+            f = lo
+            note = (f"others lowered to {f:.4g} x their own limits (safeguarded false position, "
+                    f"tolerance {tol:g}, {n} steps)")
+    a = yield f, None
     return f, note, a
+
+
+def _next_factor(lo: float, hi: float, g_lo: float, g_hi: float, tol: float, bisect: bool,
+                 last: float | None) -> float:
+    """The next trial factor of :func:`_fixed_search` in the bracket (lo, hi) with g(lo) ≤ 0 < g(hi).
+
+    A bisection step (the geometric mean while hi/lo > 2, else the midpoint) when ``bisect``; otherwise
+    the false-position root lo − g_lo·(hi − lo)/(g_hi − g_lo), moved to tol·hi/2 from ``last`` (the end
+    just evaluated) when it falls closer to it than that, so that a converged estimate closes the
+    bracket with one more run.  Every trial stays at least tol·hi/4 inside the bracket.
+    """
+    step = 0.5 * tol * hi
+    if bisect:
+        x = (lo * hi) ** 0.5 if hi > 2.0 * lo else 0.5 * (lo + hi)
+    else:
+        x = lo - g_lo * (hi - lo) / (g_hi - g_lo) if g_hi > g_lo else 0.5 * (lo + hi)
+        if last is not None and abs(x - last) < step:
+            x = last - step if last == hi else last + step
+    eps = 0.5 * step
+    return min(max(x, lo + eps), hi - eps)
 
 
 def _replay(memo: dict, limit_g: float, tol: float, has_others: bool, depth: int) -> tuple:
     """Replay :func:`_fixed_search` on the runs made so far (``memo``: factor → (a, status, is_lco)).
 
     Returns ``((f, note, a), [])`` when the search is complete, else ``(None, path)``: the next ``depth``
-    factors it would run, the first certainly needed, the others *speculative* — on the guess that each
-    outcome not known yet repeats the search's last decision (a bisection that keeps lowering the others
-    runs ahead on as many workers as are free).  Evaluating speculative factors never changes the result:
-    the decisions are made on the runs of the factors the search asks for.
+    factors it would run, the first certainly needed, the others *speculative* — on the search's own
+    guess of each outcome not known yet (that its last decision repeats), so that a search that keeps
+    lowering the others runs ahead on as many workers as are free.  Evaluating speculative factors never
+    changes the result: the decisions are made on the runs of the factors the search asks for.
     """
     gen = _fixed_search(limit_g, tol, has_others)
-    path, exceeds = [], True
-    f = next(gen)
+    path = []
+    f, guess = next(gen)
     try:
         while True:
             if f in memo:
                 a = memo[f][0]
-                if f not in (1.0, _FLOOR):
-                    exceeds = a > limit_g
             else:
                 path.append(f)
-                if len(path) >= depth:
+                if len(path) >= depth or guess is None:
                     return None, path
-                # hypothetical outcome: the search goes on (the first two), else the last decision again
-                a = (2 * limit_g + 1 if f == 1.0 else 0.0 if f == _FLOOR else
-                     (float("inf") if exceeds else 0.0))
-            f = gen.send(a)
+                a = guess
+            f, guess = gen.send(a)
     except StopIteration as stop:
         return (None, path) if path else (stop.value, [])
 
@@ -543,7 +590,7 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
     * ``"uniform"``: one run per point with every surface at its own limit;
       by homogeneity the point's factor is 0.12 g / a_rms; the critical point
       has the smallest factor, where :func:`combined_limit` gives the result.
-    * ``"fixed-tightest"``: :func:`combined_limit` (bisection) at each
+    * ``"fixed-tightest"``: :func:`combined_limit` (the search of :func:`_fixed_search`) at each
       candidate point (default: the uniform critical point and ``candidates``,
       e.g. the surfaces' own critical points); the critical point is the one
       where the other surfaces must be lowered most (ties: the larger
@@ -551,9 +598,9 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
 
     Scheduling (the results are those of the sequential definition, run by
     run): every run is one task, at most ``slots`` in flight on ``executor``,
-    chosen in this order — the next run of a bisection (the bisections at
+    chosen in this order — the next run of a search (the searches at
     ``candidates`` start at once: their first run is the uniform run at that
-    point), the uniform runs, then *speculative* bisection runs on free slots
+    point), the uniform runs, then *speculative* search runs on free slots
     (:func:`_replay`).  No configuration is run twice.
 
     Parameters
@@ -571,7 +618,7 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
     disturbance, duration_s, limit_g, executor, progress, run_kw
         As in :func:`surface_limits` (``progress`` counts the uniform runs and the searches).
     tol : float
-        Relative tolerance of the fixed-tightest bisection (:func:`combined_limit`).
+        Relative tolerance of the fixed-tightest search (:func:`combined_limit`).
     slots : int
         Runs kept in flight on ``executor`` (its workers; 1 without an executor).
 
@@ -582,7 +629,7 @@ def combined_limits(model: ModalModel, limits: dict, points: list[FlightPoint], 
         "uniform_points": [{"point", "acceleration_rms_g", "status", "scale"}], "runs": int,
         "speculative_unused": int}`` (``runs``: every time-domain run made, speculative ones included;
         ``speculative_unused``: those the searches did not need; ``longest_search_runs``: the runs of the
-        longest bisection, the table's sequential part).
+        longest search, the table's sequential part).
     """
     lim, groups = _checked_limits(model, limits, groups)
     if not points:
@@ -702,11 +749,11 @@ def _used(memo: dict, limit_g: float, tol: float, has_others: bool) -> set:
     """The factors a finished search asked for (its runs, speculative ones it did not need left out)."""
     asked = set()
     gen = _fixed_search(limit_g, tol, has_others)
-    f = next(gen)
+    f, _ = next(gen)
     try:
         while True:
             asked.add(f)
-            f = gen.send(memo[f][0])
+            f, _ = gen.send(memo[f][0])
     except StopIteration:
         return asked
 

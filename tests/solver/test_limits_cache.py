@@ -2,7 +2,8 @@
 
 Cached runs are bit-for-bit the uncached ones; the run-by-run scheduler of
 combined_limits (speculative bisection runs on free slots, no configuration
-run twice) gives the result of the plain sequential bisection.
+run twice) gives the result of the sequential search; the search (safeguarded false position) meets the
+bisection's tolerance definition and lands within its tolerance of the plain bisection's answer.
 """
 import hashlib
 from concurrent.futures import ThreadPoolExecutor
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 import models
-from solver.limits import _FLOOR, _replay, combined_limits, surface_limits
+from solver.limits import _FLOOR, _fixed_search, _replay, combined_limits, surface_limits
 from solver.study import run_lco
 from solver.timedomain import Disturbance, shared
 
@@ -78,8 +79,7 @@ def test_cached_actuator_runs_are_the_uncached_runs_and_the_cache_is_not_written
     assert _same(ref, first) and _same(other_ref, other)
 
 
-def _sequential_fixed_tightest(model, lim, point, limit_g=0.12, tol=1e-3):
-    """The plain bisection (the definition), one run per step, nothing shared."""
+def _accel(model, lim, point):
     tight = min(lim, key=lim.get)
     others = [k for k in lim if k != tight]
 
@@ -89,20 +89,45 @@ def _sequential_fixed_tightest(model, lim, point, limit_g=0.12, tol=1e-3):
         st = run_lco(model, point.speed_m_s, density_kg_m3=point.density_kg_m3, mach=point.mach, freeplay_rad=fp,
                      disturbance=BOTH, duration_s=5.0, element=tight)
         return st.metrics.acceleration_rms_g or 0.0
+    return tight, others, accel
+
+
+def _plain_bisection(accel, limit_g=0.12, tol=1e-3):
+    """The previous definition: bisection on f from [_FLOOR, 1]; returns (f, runs, final bracket)."""
+    runs = [1.0]
     if accel(1.0) <= limit_g:
-        f = 1.0
-    elif accel(_FLOOR) >= limit_g * (1 + tol):
-        f = 0.0
-    else:
-        lo, hi = _FLOOR, 1.0
-        while hi - lo > tol * hi:
-            mid = 0.5 * (lo + hi)
-            if accel(mid) > limit_g:
-                hi = mid
-            else:
-                lo = mid
-        f = lo
-    return {tight: lim[tight], **{k: f * lim[k] for k in others}}, accel(f)
+        return 1.0, 1, (1.0, 1.0)
+    runs.append(_FLOOR)
+    if accel(_FLOOR) >= limit_g * (1 + tol):
+        return 0.0, 2, (0.0, _FLOOR)
+    lo, hi = _FLOOR, 1.0
+    while hi - lo > tol * hi:
+        mid = 0.5 * (lo + hi)
+        runs.append(mid)
+        if accel(mid) > limit_g:
+            hi = mid
+        else:
+            lo = mid
+    return lo, len(runs), (lo, hi)
+
+
+def _sequential_search(accel, limit_g=0.12, tol=1e-3):
+    """:func:`_fixed_search` run by run, nothing shared; returns (f, runs, accelerations by factor)."""
+    gen, seen = _fixed_search(limit_g, tol, True), {}
+    f, _ = next(gen)
+    try:
+        while True:
+            seen.setdefault(f, accel(f))
+            f, _ = gen.send(seen[f])
+    except StopIteration as stop:
+        return stop.value[0], len(seen), seen
+
+
+def _sequential_fixed_tightest(model, lim, point, limit_g=0.12, tol=1e-3):
+    """The sequential search (the definition), one run per step, nothing shared."""
+    tight, others, accel = _accel(model, lim, point)
+    f, _, seen = _sequential_search(accel, limit_g, tol)
+    return {tight: lim[tight], **{k: f * lim[k] for k in others}}, seen[f]
 
 
 @pytest.mark.slow
@@ -125,26 +150,63 @@ def test_scheduled_combined_search_is_the_sequential_one_cached_or_not():
     crit = serial["fixed-tightest"].point
     fp, a = _sequential_fixed_tightest(m, lim, crit)
     assert serial["fixed-tightest"].freeplay_rad == fp and serial["fixed-tightest"].acceleration_rms_g == a
-    assert "bisection" in serial["fixed-tightest"].note
+    assert "false position" in serial["fixed-tightest"].note
 
 
-def test_replay_asks_for_the_bisection_and_speculates_along_the_last_decision():
-    limit = 0.12
+@pytest.mark.slow
+def test_search_is_within_the_bisections_tolerance_in_fewer_runs():
+    """On a real case (two airfoils, the other surface lowered to a factor inside (0, 1)) the search's
+    answer meets the definition (a(f) ≤ limit, a run just above it exceeds) and is within tol·hi of the
+    plain bisection's, with fewer runs."""
+    m = two_airfoils()
+    alone = surface_limits(m, {"a": ("a",), "b": ("b",)}, [P], disturbance=BOTH)
+    lim = {"a": 0.7 * alone["a"].allowable_rad, "b": 1.6 * alone["b"].allowable_rad}
+    _, _, accel = _accel(m, lim, P)
+    tol = 1e-3
+    f_bis, n_bis, (lo, hi) = _plain_bisection(accel, tol=tol)
+    f_new, n_new, seen = _sequential_search(accel, tol=tol)
+    assert 0 < f_bis < 1 and 0 < f_new < 1
+    assert seen[f_new] <= 0.12 and any(x > f_new and a > 0.12 and x - f_new <= tol * x for x, a in seen.items())
+    assert abs(f_new - f_bis) <= tol * max(hi, f_new)
+    assert n_new < n_bis
+
+
+def test_replay_asks_for_the_search_and_speculates_along_the_last_decision():
+    limit, tol = 0.12, 1e-3
 
     def accel(f):                       # monotone: the criterion is met below f = 0.3
         return 0.12 * (1 + (f - 0.3))
     memo, asked = {}, []
     while True:
-        done, path = _replay(memo, limit, 1e-3, True, 1)
+        done, path = _replay(memo, limit, tol, True, 1)
         if done is not None:
             break
         asked.append(path[0])
         memo[path[0]] = (accel(path[0]), "lco", True)
-    assert asked[:3] == [1.0, _FLOOR, 0.5 * (_FLOOR + 1.0)]
-    assert done[0] == pytest.approx(0.3, rel=2e-3) and accel(done[0]) <= limit
-    assert len(asked) == len(set(asked))                     # the final bracket is not run again
-    # a search that keeps lowering: the speculative path is the next mids towards the floor
-    memo = {1.0: (1.0, "lco", True), _FLOOR: (0.1, "lco", True), 0.5 * (1 + _FLOOR): (1.0, "lco", True)}
-    _, path = _replay(memo, limit, 1e-3, True, 3)
-    m1 = 0.5 * (_FLOOR + 0.5 * (1 + _FLOOR))
-    assert path == [m1, 0.5 * (_FLOOR + m1), 0.5 * (_FLOOR + 0.5 * (_FLOOR + m1))]
+    g0, g1 = accel(_FLOOR) - limit, accel(1.0) - limit
+    assert asked[:3] == [1.0, _FLOOR, _FLOOR - g0 * (1.0 - _FLOOR) / (g1 - g0)]     # false position
+    assert done[0] == pytest.approx(0.3, rel=tol) and accel(done[0]) <= limit
+    assert any(f > done[0] and accel(f) > limit and f - done[0] <= tol * f for f in asked)
+    assert len(asked) == len(set(asked)) and len(asked) <= 6          # a bisection needs 12 runs here
+    # speculation: the search's own guess of the outcomes not known yet (its last decision repeats)
+    memo = {f: (accel(f), "lco", True) for f in asked[:3]}
+    _, path = _replay(memo, limit, tol, True, 3)
+    assert path[0] == asked[3] and len(path) == 3 and len(set(path)) == 3
+
+
+def test_search_meets_the_tolerance_definition_and_beats_bisection_on_average():
+    """Monotone criteria with the crossing anywhere in (_FLOOR, 1): the answer is the bisection's to
+    within tol·hi, never far more runs, and on average far fewer."""
+    rng = np.random.default_rng(3)
+    tol, n_bis, n_new = 1e-3, [], []
+    for i in range(60):
+        r = 10 ** rng.uniform(-5.5, -0.01)
+        shape = [lambda f: 0.12 * (1 + 0.5 * (f - r)), lambda f: 0.12 + 1e-3 * np.tanh((f - r) / 0.01),
+                 lambda f: 0.12 * (f / r) ** 0.3][i % 3]
+        f_b, nb, (lo, hi) = _plain_bisection(shape, tol=tol)
+        f_n, nn, seen = _sequential_search(shape, tol=tol)
+        assert shape(f_n) <= 0.12 and abs(f_n - f_b) <= tol * max(hi, f_n)
+        assert nn <= nb + 3
+        n_bis.append(nb)
+        n_new.append(nn)
+    assert np.mean(n_new) < 0.6 * np.mean(n_bis)
