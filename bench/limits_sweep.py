@@ -18,8 +18,13 @@
 3. **Baseline** (same run): the same table by the previous implementation,
    kept here only — a ``ProcessPoolExecutor`` of ``--workers`` processes per
    phase, one task per run, the combined search phase after phase, each
-   bisection a task that reruns its first and last configuration.  The two
-   tables must agree exactly (``tables_equal``).
+   fixed-tightest search a plain bisection in one task that reruns its first
+   and last configuration.  The surfaces' rows and the uniform row must agree
+   exactly (``tables_equal``); the fixed-tightest row (now a safeguarded
+   false-position search to the bisection's tolerance definition) must have
+   the same critical point and freeplays within the search tolerance of the
+   bisection's (``fixed_tightest_within_tol``, ``fixed_tightest_max_rel_diff``;
+   ``baseline_longest_search_runs`` against ``table_longest_search_runs``).
 4. **Projection** to 64 and 1,024 cores from the measured task cost and
    overhead (the model is in ``docs/sweeps.md``, section "Scaling").
 
@@ -125,6 +130,7 @@ def _old_combined_limit(args):
     def accel(f):
         fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
         return _combined_accel(model, point, expand(fp), disturbance, duration_s, el, _rk())[0]
+    runs = 2
     if accel(1.0) <= limit_g or not others:
         f = 1.0
     elif accel(1e-6) >= limit_g * (1 + tol):
@@ -133,6 +139,7 @@ def _old_combined_limit(args):
         lo, hi = 1e-6, 1.0
         while hi - lo > tol * hi:
             mid = 0.5 * (lo + hi)
+            runs += 1
             if accel(mid) > limit_g:
                 hi = mid
             else:
@@ -140,7 +147,7 @@ def _old_combined_limit(args):
         f = lo
     fp = {tight: lim[tight], **{k: f * lim[k] for k in others}}
     a, _ = _combined_accel(model, point, expand(fp), disturbance, duration_s, el, _rk())
-    return expand(fp), a
+    return expand(fp), a, runs
 
 
 def _old_uniform(args):
@@ -198,13 +205,27 @@ def _baseline_table(m, pts, a) -> list:
     others = [k for k in lims if k != tight]
 
     def key(x):
-        fp, acc = x[1]
+        fp, acc, _ = x[1]
         return (round(sum(fp[groups[k][0]] / lims[k] for k in others), 9), -(acc or 0.0))
-    best_c, (best_fp, _) = min(zip(cands, fixed), key=key)
+    best_c, (best_fp, _, _) = min(zip(cands, fixed), key=key)
+    _baseline_table.longest_search_runs = max(r for _, _, r in fixed)
     rows.append(("fixed-tightest", tuple(sorted((k, math.degrees(best_fp[groups[k][0]])) for k in lims)),
                  best_c.label))
     rows.append(("uniform", tuple(sorted((k, math.degrees(v)) for k, v in uni.items())), crit.label))
     return rows
+
+
+def _fixed_compare(base: list, new: list, tol: float) -> dict:
+    """The fixed-tightest rows of two tables: same critical point, each freeplay within ``tol`` relative of
+    the larger (the search's bracket definition: |f − f_bisection| ≤ tol·hi, the same factor on every other
+    surface)."""
+    (b,) = [r for r in base if r[0] == "fixed-tightest"]
+    (n,) = [r for r in new if r[0] == "fixed-tightest"]
+    fb, fn = dict(b[1]), dict(n[1])
+    rel = max((abs(fb[k] - fn[k]) / max(abs(fb[k]), abs(fn[k]), 1e-300) for k in fb), default=0.0)
+    return {"fixed_tightest_bisection_deg": fb, "fixed_tightest_deg": fn,
+            "fixed_tightest_max_rel_diff": rel,
+            "fixed_tightest_within_tol": b[2] == n[2] and fb.keys() == fn.keys() and rel <= tol}
 
 
 # ------------------------------------------------------------------ projection
@@ -292,8 +313,13 @@ def main(argv=None) -> int:
                    table_speculative_unused=doc.get("combined_search", {}).get("speculative_unused"))
         if not a.no_baseline:
             base, t_base, la_base = _timed(lambda: _baseline_table(m, grid, a))
+            new = _key(doc)
+            exact = [r for r in new if r[0] != "fixed-tightest"]
             out.update(baseline_process_pool_time_s=t_base, baseline_load=la_base,
-                       table_speedup_vs_process_pool=t_base / t_tab, tables_equal=base == _key(doc))
+                       table_speedup_vs_process_pool=t_base / t_tab,
+                       tables_equal=[r for r in base if r[0] != "fixed-tightest"] == exact,
+                       baseline_longest_search_runs=_baseline_table.longest_search_runs,
+                       **_fixed_compare(base, new, 1e-3))
     # the scaling model (docs/sweeps.md): c = the engine's time per empty task with 1 worker (all in flight)
     sched = noop_s[1]
     out["engine_s_per_empty_task"] = {f"{k}_workers": v for k, v in noop_s.items()}

@@ -471,6 +471,33 @@ def _interp(c, bw, vals, th):
 
 
 @njit(cache=True)
+def _interp_weights(c, bw, th, f_out):
+    """The barycentric factors of :func:`_interp` at a fixed θ: f_out[i] = bw_i/(θ − c_i); returns
+    (Σ f_i summed in order, the node index θ falls on or −1) — :func:`_interp_at` then gives
+    ``_interp(c, bw, vals, th)`` bit for bit without its divisions."""
+    den = 0.0
+    for i in range(c.size):
+        dth = th - c[i]
+        if dth == 0.0:
+            return 1.0, i
+        f = bw[i] / dth
+        f_out[i] = f
+        den += f
+    return den, -1
+
+
+@njit(cache=True)
+def _interp_at(f, den, hit, vals):
+    """:func:`_interp` through ``vals`` at the θ of the factors ``f``, ``den``, ``hit`` (:func:`_interp_weights`)."""
+    if hit >= 0:
+        return vals[hit]
+    num = 0.0
+    for i in range(f.size):
+        num += f[i] * vals[i]
+    return num / den
+
+
+@njit(cache=True)
 def _copy_state(z, y, u, z2, y2, u2):
     for i in range(z.size):
         z2[i] = z[i]
@@ -655,6 +682,18 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
     cfac = np.empty(nh, np.complex128)
     stable, ginf, d_inf, hg, vg = _settled_constants(lam, g, r, rh, vbound, m)
     n_s = 12
+    # the fixed interpolation points of the crossing scan (θ = 1/n_s … (n_s − 1)/n_s) and of the
+    # predictor (θ = 1 + c_l): their barycentric factors once per call, not per step
+    scan_f = np.zeros((n_s - 1, ns + 1))
+    scan_den = np.empty(n_s - 1)
+    scan_hit = np.empty(n_s - 1, np.int64)
+    for cc in range(1, n_s):
+        scan_den[cc - 1], scan_hit[cc - 1] = _interp_weights(c, bw, cc / n_s, scan_f[cc - 1])
+    pred_f = np.zeros((ns, ns + 1))
+    pred_den = np.empty(ns)
+    pred_hit = np.empty(ns, np.int64)
+    for l in range(ns):
+        pred_den[l], pred_hit[l] = _interp_weights(c, bw, 1.0 + c[l + 1], pred_f[l])
     act_buf = np.empty(p, np.int64)
     arow_buf = np.empty(q, np.int64)
     na, nq = _active(reg, rho, inp_el, m, act_buf, arow_buf)
@@ -697,7 +736,7 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
                         for i in range(ns + 1):
                             dn[i] = unod[i, kk2]
                         for l in range(ns):
-                            ug[l, kk2] = _interp(c, bw, dn, 1.0 + c[l + 1])
+                            ug[l, kk2] = _interp_at(pred_f[l], pred_den[l], pred_hit[l], dn)
                 its = _step(z, y, u, tab, r, m, inp_el, rho, lo, hi, kind, k_tot, inv_b, k_act, ug, z1, y1, u1,
                             ynod, unod, act, arow)
                 if its < 0:
@@ -715,7 +754,8 @@ def advance(t, n_sub, ist, fst, z, lam, g, w, r, rd, ydg, md, lad, hlad, c, bw, 
                     prev = 0.0
                     for cc in range(1, n_s + 1):
                         th = cc / n_s
-                        d = y1[j] if cc == n_s else _interp(c, bw, dn, th)
+                        d = y1[j] if cc == n_s else _interp_at(scan_f[cc - 1], scan_den[cc - 1],
+                                                               scan_hit[cc - 1], dn)
                         e = _leaves(d, reg[j], lo[j], hi[j], tol[j])
                         if e != 0:
                             if first < 0.0 or th < first:
