@@ -443,10 +443,11 @@ def _fixed_search(limit_g: float, tol: float, has_others: bool):
     The answer is defined as by a bisection: the largest f found with a(f) ≤ limit in a final bracket
     [lo, hi] with a(hi) > limit and hi − lo ≤ tol·hi (lo = the floor :data:`_FLOOR` counts as meeting the
     criterion when a(floor) < limit·(1 + tol)).  The bracket is shrunk by safeguarded false position
-    (:func:`_next_factor`): Illinois steps on g(f) = a(f) − limit, a bisection step (geometric while
-    hi/lo > 2) whenever the last two steps together did not halve the bracket, every trial kept
-    ≥ tol·hi/4 inside it — a bounded number of runs, on monotone criteria within tol·hi of a bisection's
-    answer and on average in ~40 % of its runs (``tests/solver/test_limits_cache.py``).
+    (:func:`_next_factor`): false-position steps on g(f) = a(f) − limit with the Anderson–Björck
+    modification, a bisection step (geometric while hi/lo > 2) whenever the last two steps together did
+    not halve the bracket, every trial kept ≥ tol·hi/4 inside it — a bounded number of runs, on
+    monotone criteria within tol·hi of a bisection's answer and on average in ~40 % of its runs
+    (``tests/solver/test_limits_cache.py``).
     """
     a1 = yield 1.0, 2 * limit_g + 1
     if a1 <= limit_g or not has_others:
@@ -468,15 +469,19 @@ def _fixed_search(limit_g: float, tol: float, has_others: bool):
                 a = yield mid, (limit_g + g_hi if last > 0 else limit_g + g_lo)
                 n += 1
                 g = a - limit_g
+                # Anderson–Björck: when the same end moves twice in a row, the kept end's value is scaled
+                # by 1 − g_new/g_old (by ½ if that is not positive), which pulls the next trial across
                 if g > 0:
-                    hi, g_hi = mid, g
                     if last > 0:
-                        g_lo *= 0.5                       # Illinois: the kept end's value halved
+                        k = 1.0 - g / g_hi
+                        g_lo *= k if k > 0 else 0.5
+                    hi, g_hi = mid, g
                     last = 1
                 else:
-                    lo, g_lo = mid, g
                     if last < 0:
-                        g_hi *= 0.5
+                        k = 1.0 - g / g_lo if g_lo < 0 else 0.0
+                        g_hi *= k if k > 0 else 0.5
+                    lo, g_lo = mid, g
                     last = -1
                 widths.append(hi - lo)
             f = lo
