@@ -207,8 +207,9 @@ def _baseline_table(m, pts, a) -> list:
     def key(x):
         fp, acc, _ = x[1]
         return (round(sum(fp[groups[k][0]] / lims[k] for k in others), 9), -(acc or 0.0))
-    best_c, (best_fp, _, _) = min(zip(cands, fixed), key=key)
+    best_c, (best_fp, best_a, _) = min(zip(cands, fixed), key=key)
     _baseline_table.longest_search_runs = max(r for _, _, r in fixed)
+    _baseline_table.fixed_accel_g = best_a
     rows.append(("fixed-tightest", tuple(sorted((k, math.degrees(best_fp[groups[k][0]])) for k in lims)),
                  best_c.label))
     rows.append(("uniform", tuple(sorted((k, math.degrees(v)) for k, v in uni.items())), crit.label))
@@ -319,7 +320,12 @@ def main(argv=None) -> int:
                        table_speedup_vs_process_pool=t_base / t_tab,
                        tables_equal=[r for r in base if r[0] != "fixed-tightest"] == exact,
                        baseline_longest_search_runs=_baseline_table.longest_search_runs,
+                       fixed_tightest_bisection_accel_g=_baseline_table.fixed_accel_g,
+                       fixed_tightest_accel_g=(doc.get("combined") or {}).get("fixed-tightest", {}).get(
+                           "seat_accel_rms_g"),
                        **_fixed_compare(base, new, 1e-3))
+            if not out["tables_equal"] or not out["fixed_tightest_within_tol"]:
+                out.update(table_rows=new, baseline_rows=base)
     # the scaling model (docs/sweeps.md): c = the engine's time per empty task with 1 worker (all in flight)
     sched = noop_s[1]
     out["engine_s_per_empty_task"] = {f"{k}_workers": v for k, v in noop_s.items()}
