@@ -210,3 +210,17 @@ def test_search_meets_the_tolerance_definition_and_beats_bisection_on_average():
         n_bis.append(nb)
         n_new.append(nn)
     assert np.mean(n_new) < 0.6 * np.mean(n_bis)
+
+
+def test_search_ends_within_a_bound_on_noisy_and_step_criteria():
+    """A criterion that is not monotone (noise, a step, a sign flip at every factor) still ends in a valid
+    bracket, within 3 runs per halving of a bisection's (no stall on the false-position side)."""
+    rng = np.random.default_rng(7)
+    shapes = [lambda f: 0.12 + rng.normal() * 1e-3, lambda f: 0.12 + (1e-3 if f > 0.37 else -1e-3),
+              lambda f: 0.12 + 1e-9 * np.sign(np.sin(1e9 * f)), lambda f: 0.1 + 0.04 * (f > 2e-6)]
+    for shape in shapes:
+        for tol in (1e-3, 0.1):
+            f, n, seen = _sequential_search(shape, tol=tol)
+            assert f in (0.0, 1.0, _FLOOR) or seen[f] <= 0.12
+            bisection_runs = 2 + np.ceil(np.log2(1.0 / (tol * max(f, _FLOOR))))
+            assert n <= 3 * bisection_runs
