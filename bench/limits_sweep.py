@@ -347,7 +347,11 @@ def main(argv=None) -> int:
             print(f"  whole table: {doc['runs']} runs in {out['table_time_s']:.1f} s on {a.workers} workers "
                   f"(load {out['table_load']})" + (f"; process pool {out['baseline_process_pool_time_s']:.1f} s "
                                                    f"(load {out['baseline_load']}), tables equal: "
-                                                   f"{out['tables_equal']}" if "tables_equal" in out else ""))
+                                                   f"{out['tables_equal']}; fixed-tightest within the tolerance "
+                                                   f"of the bisection: {out['fixed_tightest_within_tol']} (longest "
+                                                   f"search {out['table_longest_search_runs']} runs, bisection "
+                                                   f"{out['baseline_longest_search_runs']})"
+                                                   if "tables_equal" in out else ""))
     return 0
 
 
