@@ -22,7 +22,7 @@ An entry that cannot be read, whose checksum or key does not match, or whose
 fit does not reproduce its recorded fit error on the model's table is not
 trusted: :func:`load` returns ``None`` (the caller recomputes and
 :func:`store` overwrites it).  Files are ``.npz`` without pickle, a JSON
-header beside the arrays; writes are atomic (temporary file, then rename).
+header beside the arrays; writes are atomic (:func:`solver.files.atomic_file`).
 """
 from __future__ import annotations
 
@@ -30,11 +30,11 @@ import ast
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .files import atomic_file
 from .model import ModalModel
 from .rfa import RationalAero, RogerRFA, fit_error
 from .rfa_gate import GateCase, MachCheck
@@ -158,15 +158,8 @@ def store(directory: Path | str, key: str, parts: dict, model_name: str, fit: Ra
     arrays["checksum"] = np.array(_checksum(text, arrays))
     arrays["header"] = np.array(text)
     path = directory / entry_name(model_name, check.mach, key)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_file(path) as fh:
+        np.savez_compressed(fh, **arrays)
     return path
 
 

@@ -22,12 +22,13 @@ Readers other modules code against: :func:`read_manifest`, :func:`read_rows`,
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import time
 import uuid
 from pathlib import Path
 from typing import Mapping
+
+from solver.files import atomic_file, atomic_path
 
 from .sweep import CASE_FIELDS, OUTPUT_TYPES, SweepDefinition, definition_hash
 
@@ -172,9 +173,8 @@ def read_rows(folder) -> list[dict]:
 
 
 def _write_json(path: Path, doc) -> None:
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    tmp.write_text(json.dumps(doc, indent=1, sort_keys=True, default=str), encoding="utf-8")
-    os.replace(tmp, path)
+    with atomic_file(path, "w", encoding="utf-8") as fh:
+        fh.write(json.dumps(doc, indent=1, sort_keys=True, default=str))
 
 
 class ResultsFolder:
@@ -211,9 +211,8 @@ class ResultsFolder:
         d.mkdir(exist_ok=True)
         n = len(_part_files(self.folder))
         name = f"part-{n:05d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = d / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        os.replace(tmp, d / name)
+        with atomic_path(d / name) as tmp:
+            pq.write_table(table, tmp)
         self.done_ids.update(r["point_id"] for r in rows)
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from solver.files import atomic_file
 from solver.model import GafTable
 
 from .dlm import MACH_LIMIT, modal_gaf
@@ -75,7 +76,6 @@ def generalized_gafs(grid: AeroGrid, regions, modes6: np.ndarray, ref_chord_m: f
     q = modal_gaf(grid, bm.h_l, bm.h_j, bm.dhdx_j, mach, k, ref_chord_m)
     table = GafTable(mach=mach, k=k, q=q, ref_chord_m=float(ref_chord_m))
     if path is not None:
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, mach=mach, k=k, q=q, ref_chord_m=float(ref_chord_m))
-        os.replace(tmp, path)
+        with atomic_file(path) as fh:
+            np.savez(fh, mach=mach, k=k, q=q, ref_chord_m=float(ref_chord_m))
     return table

@@ -35,12 +35,12 @@ Regenerate the shipped tables with ``python -m models.aero.vla_gaf``.
 """
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
+from solver.files import atomic_file
 from solver.model import GafTable
 
 from .dlm import qjj, downwash_matrix
@@ -163,11 +163,10 @@ def _load(path: Path, key: str, fingerprint: np.ndarray | None = None, mach=None
 
 def _save(path: Path, table: GafTable, key: str, compressed: bool = False, fingerprint=None) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + f".tmp{os.getpid()}.npz")
     extra = {} if fingerprint is None else {"fingerprint": np.asarray(fingerprint, float)}
-    (np.savez_compressed if compressed else np.savez)(tmp, mach=table.mach, k=table.k, q=table.q,
-                                                      ref_chord_m=table.ref_chord_m, key=np.array(key), **extra)
-    os.replace(tmp, path)
+    with atomic_file(path) as fh:
+        (np.savez_compressed if compressed else np.savez)(fh, mach=table.mach, k=table.k, q=table.q,
+                                                          ref_chord_m=table.ref_chord_m, key=np.array(key), **extra)
 
 
 def vla_gaf_tables(structures: dict, mach=VLA_MACH, k=VLA_K, cache: bool = True, shipped: bool = True,

@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from models.fem import solve_modes
+from solver.files import atomic_file
 from solver.model import GafTable, ModalModel, NonlinearElement, OutputRow
 
 from .control_loop import identify_backups
@@ -286,15 +286,8 @@ def _save(s: VlaStructure, path: Path) -> None:
     for i, o in enumerate(s.outputs):
         arrays[f"output_{i}_row"] = o.row
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_file(path) as fh:
+        np.savez(fh, **arrays)
 
 
 def _load(path: Path) -> VlaStructure:

@@ -7,27 +7,18 @@ it they are skipped, unless ``CI`` is ``"true"``: then they fail.
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
-import sys
-import time
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.freeplay_app.served import ROOT, serve_app
+
 BUILD = ROOT / "build"
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _need(condition: bool, why: str) -> None:
@@ -40,35 +31,15 @@ def _need(condition: bool, why: str) -> None:
 
 @pytest.fixture(scope="session")
 def served_app():
-    """``panel serve freeplay_app`` on a free port (or ``FREEPLAY_TEST_PORT``) from the repo root; yields the page URL."""
-    port = int(os.environ.get("FREEPLAY_TEST_PORT") or 0) or _free_port()
-    cmd = [sys.executable, "-m", "panel", "serve", "freeplay_app", "--port", str(port), "--address", "127.0.0.1",
-           "--allow-websocket-origin", f"127.0.0.1:{port}"]
-    log = open(BUILD / "panel_serve_test.log", "w") if BUILD.is_dir() else subprocess.DEVNULL
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}/freeplay_app"
-    try:
-        end = time.monotonic() + 90
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"panel serve exited with {proc.returncode}")
-            try:
-                with socket.create_connection(("127.0.0.1", port), timeout=1):
-                    break
-            except OSError:
-                if time.monotonic() > end:
-                    pytest.fail("panel serve did not open its port within 90 s")
-                time.sleep(0.1)
-        yield SimpleNamespace(url=url, port=port, process=proc)
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        if log is not subprocess.DEVNULL:
-            log.close()
+    """``panel serve freeplay_app`` on a free port (or ``FREEPLAY_TEST_PORT``) from the repo root, for the whole session.
+
+    Yields :func:`tests.freeplay_app.served.serve_app`'s ``url``, ``port``, ``process``, ``log_path``
+    (build/panel_serve_test.log when build/ exists).
+    """
+    port = int(os.environ.get("FREEPLAY_TEST_PORT") or 0) or None
+    with serve_app(port, BUILD / "panel_serve_test.log" if BUILD.is_dir() else None, timeout_s=90.0,
+                   stop_s=15.0) as server:
+        yield server
 
 
 @pytest.fixture(scope="session")

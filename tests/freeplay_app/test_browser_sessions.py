@@ -10,19 +10,14 @@ The RSS figures are printed and written to build/app_sessions.json (docs/app.md,
 from __future__ import annotations
 
 import json
-import os
 import re
-import socket
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
 from freeplay_app.page_probes import RUN_PLOTTED_JS
+from tests.freeplay_app.served import ROOT, serve_app
 
-ROOT = Path(__file__).resolve().parents[2]
 BUILD = ROOT / "build"
 N_SESSIONS = 10
 #: the memory must be back within this long after the sessions closed [s] (Bokeh destroys a closed
@@ -41,37 +36,9 @@ def _rss_mib(pid: int) -> float:
 @pytest.fixture
 def own_server():
     """A fresh ``panel serve freeplay_app`` (its memory is measured) with its log captured."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
     BUILD.mkdir(exist_ok=True)
-    log_path = BUILD / "panel_serve_sessions.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "panel", "serve", "freeplay_app", "--port", str(port),
-                             "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}"],
-                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")})
-    try:
-        end = time.monotonic() + 120
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"panel serve exited with {proc.returncode}")
-            try:
-                with socket.create_connection(("127.0.0.1", port), timeout=1):
-                    break
-            except OSError:
-                if time.monotonic() > end:
-                    pytest.fail("panel serve did not open its port within 120 s")
-                time.sleep(0.2)
-        yield proc, f"http://127.0.0.1:{port}/freeplay_app", log_path
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        log.close()
+    with serve_app(log_path=BUILD / "panel_serve_sessions.log", timeout_s=120.0, stop_s=20.0) as server:
+        yield server.process, server.url, server.log_path
 
 
 def _card(page) -> str:

@@ -123,7 +123,7 @@ def test_shipped_tables_are_read_only_and_the_cache_can_be_disabled(airfoil, cac
     study._CHECK_CACHE.clear()
     study.gated_rfa(airfoil, 0.0)
     assert calls == [0.0, 0.0]                                    # neither cache: computed, still not written
-    assert not list(d.glob("*.npz")) and not list(shipped.glob(".tmp-*"))
+    assert not list(d.glob("*.npz")) and not list(shipped.glob(".*"))    # nor a temporary file
 
 
 def test_cache_dir_defaults(monkeypatch, tmp_path):
