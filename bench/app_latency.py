@@ -157,7 +157,6 @@ def _counts(doc) -> dict:
 
 def profile_page(which: str, n: int, profiler=None) -> dict:
     """One session's page in-process: server time, patch size and models added per widget change."""
-    import panel as pn  # noqa: F401
     from bokeh.document import Document
     from bokeh.document.events import DocumentPatchedEvent
 
