@@ -48,34 +48,34 @@ DEFAULT_SPEEDS = {"flutter": np.arange(1.0, 35.0, 0.25), "df": np.arange(1.0, 30
                   "sweep": np.arange(3.0, 23.01, 0.5)}
 
 
-def _number(flag):
-    """argparse type: a number (finiteness and range are the study layer's rules, checked with the case)."""
+def _parsed(flag, cast, what):
+    """argparse type: ``cast(text)``, or the one-line error "``flag`` must be ``what``, got ..." on a ValueError."""
     def conv(text):
         try:
-            return float(text)
+            return cast(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number, got {text!r}")
+            raise argparse.ArgumentTypeError(f"{flag} must be {what}, got {text!r}")
     return conv
+
+
+def _number(flag):
+    """argparse type: a number (finiteness and range are the study layer's rules, checked with the case)."""
+    return _parsed(flag, float, "a number")
 
 
 def _integer(flag):
-    def conv(text):
-        try:
-            return int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a whole number, got {text!r}")
-    return conv
+    """argparse type: a whole number (ranges are the study layer's rules)."""
+    return _parsed(flag, int, "a whole number")
+
+
+def _one_or_list(text):
+    v = [float(x) for x in text.split(",")]
+    return v[0] if len(v) == 1 else v
 
 
 def _numbers(flag):
     """argparse type: one number or a comma list of numbers (ranges are the study layer's rules)."""
-    def conv(text):
-        try:
-            v = [float(x) for x in text.split(",")]
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number or a comma list of numbers, got {text!r}")
-        return v[0] if len(v) == 1 else v
-    return conv
+    return _parsed(flag, _one_or_list, "a number or a comma list of numbers")
 
 
 def _speeds(text):
@@ -102,10 +102,7 @@ def _speeds(text):
 def _freeplay_arg(text):
     """``--freeplay-deg``: ``DEG`` or ``NAME=DEG[,NAME=DEG...]`` (surface or element names)."""
     def number(name, v):
-        try:
-            return float(v)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"--freeplay-deg{name} must be a number of degrees, got {v!r}")
+        return _parsed(f"--freeplay-deg{name}", float, "a number of degrees")(v)
     if "=" not in text:
         return number("", text.strip())
     out = {}
