@@ -3,7 +3,13 @@
 They read the page's Bokeh documents: nothing of the app depends on them.
 """
 
-__all__ = ["RUN_PLOTTED_JS", "PLOT_BOXES_JS"]
+__all__ = ["FIND_JS", "RUN_PLOTTED_JS", "PLOT_BOXES_JS"]
+
+#: a function ``(sel) => Element | null``: the first element of the page matching the CSS selector ``sel``,
+#: looking into open shadow roots (Panel draws its panes inside them); other probes call it as ``(FIND_JS)(sel)``
+FIND_JS = """(sel) => { const f = (root) => { const el = root.querySelector(sel); if (el) return el;
+  for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = f(e.shadowRoot); if (r) return r; }
+  return null; }; return f(document); }"""
 
 #: true when the run plots of the page (hinge rotation, acceleration) have data — the aircraft's first screen
 RUN_PLOTTED_JS = """() => {

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pytest
 
+from freeplay_app.page_probes import FIND_JS
+
 from tests.freeplay_app.test_app_served import AIRFOIL, BUILD, COMPLETE_JS, open_page, pane_text, wait_card
 
 DATA = Path(__file__).resolve().parents[1] / "models" / "nastran" / "data"
@@ -23,10 +25,8 @@ def test_upload_import_and_select(served_app, browser):
         page.locator(".fp-upload-study input[type=file]").set_input_files(str(DATA / "hinged_wing.toml"))
         page.wait_for_timeout(1500)                    # the bytes travel over the websocket
         page.locator(".fp-import-button button").first.click()
-        page.wait_for_function("""() => { const find = (root) => { const el = root.querySelector('.fp-import');
-              if (el) return el; for (const e of root.querySelectorAll('*')) if (e.shadowRoot) {
-              const r = find(e.shadowRoot); if (r) return r; } return null; };
-              const el = find(document); return el !== null && el.textContent.includes('hinged-wing'); }""",
+        page.wait_for_function("() => { const el = (" + FIND_JS + ")('.fp-import'); "
+                               "return el !== null && el.textContent.includes('hinged-wing'); }",
                                timeout=120_000, polling=200)
         report = pane_text(page, ".fp-import-report")
         assert "import: hinged-wing" in report and "flap (bush" in report and "56" in report

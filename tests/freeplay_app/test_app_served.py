@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from freeplay_app.page_probes import FIND_JS
+
 BUILD = Path(__file__).resolve().parents[2] / "build"
 #: the airfoil's study (the app's default is the aircraft)
 AIRFOIL = "?model=airfoil"
@@ -52,12 +54,7 @@ COMPLETE_JS = """() => {
     if (m.data === undefined || m.selected === undefined) continue;
     for (const k of Object.keys(need)) if (m.data[k] !== undefined && m.data[k].length > 0) need[k] = true;
   }
-  const find = (root, sel) => {
-    const el = root.querySelector(sel); if (el) return el;
-    for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = find(e.shadowRoot, sel); if (r) return r; }
-    return null;
-  };
-  const sweep = find(document, '.fp-sweep');
+  const sweep = (""" + FIND_JS + """)('.fp-sweep');
   return Object.values(need).every(Boolean) && sweep !== null && sweep.dataset.done === '1';
 }"""
 

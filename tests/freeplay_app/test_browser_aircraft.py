@@ -11,14 +11,12 @@ from pathlib import Path
 
 import pytest
 
-from freeplay_app.page_probes import RUN_PLOTTED_JS
+from freeplay_app.page_probes import FIND_JS, RUN_PLOTTED_JS
 
 BUILD = Path(__file__).resolve().parents[2] / "build"
 
 #: JavaScript: text of the first element with a CSS class, looking into shadow roots
-TEXT_JS = """(sel) => { const f = (root) => { const el = root.querySelector(sel); if (el) return el;
-  for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = f(e.shadowRoot); if (r) return r; }
-  return null; }; const el = f(document); return el ? el.textContent : null; }"""
+TEXT_JS = "(sel) => { const el = (" + FIND_JS + ")(sel); return el ? el.textContent : null; }"
 
 
 def card(page) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from freeplay_app.page_probes import PLOT_BOXES_JS, RUN_PLOTTED_JS
+from freeplay_app.page_probes import FIND_JS, PLOT_BOXES_JS, RUN_PLOTTED_JS
 
 BUILD = Path(__file__).resolve().parents[2] / "build"
 VIEWPORTS = ((1366, 768), (1920, 1080))
@@ -21,9 +21,7 @@ PAGES = (("aircraft", ""), ("airfoil", "?model=airfoil"))
 #: overlap below this area [px²] is a shared border line, not a covered plot
 TOLERANCE_PX2 = 4.0
 
-SWEEP_DONE_JS = """() => { const f = (root) => { const el = root.querySelector('.fp-sweep');
-  if (el) return el; for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = f(e.shadowRoot);
-  if (r) return r; } return null; }; const el = f(document); return el !== null && el.dataset.done === '1'; }"""
+SWEEP_DONE_JS = "() => { const el = (" + FIND_JS + ")('.fp-sweep'); return el !== null && el.dataset.done === '1'; }"
 
 
 def overlap(a: dict, b: dict) -> float:

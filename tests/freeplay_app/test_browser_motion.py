@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from freeplay_app.page_probes import FIND_JS
+
 BUILD = Path(__file__).resolve().parents[2] / "build"
 
 #: JavaScript: outerHTML of the first element matching a selector, looking into shadow roots
-HTML_JS = """(sel) => { const f = (root) => { const el = root.querySelector(sel); if (el) return el;
-  for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = f(e.shadowRoot); if (r) return r; }
-  return null; }; const el = f(document); return el ? el.outerHTML : null; }"""
+HTML_JS = "(sel) => { const el = (" + FIND_JS + ")(sel); return el ? el.outerHTML : null; }"
 
 
 def _frame(page):

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from freeplay_app.cli import main
+from freeplay_app.page_probes import FIND_JS
 from freeplay_app.report import SECTIONS, parse_tables
 
 
@@ -274,9 +275,7 @@ def test_report_opens_offline_without_requests_to_other_hosts(airfoil_report, br
 def test_served_app_builds_and_downloads_the_report(served_app, browser, tmp_path):
     from tests.freeplay_app.test_app_served import AIRFOIL, open_page
     page, errors = open_page(browser, served_app.url + AIRFOIL)
-    ready = """(v) => { const f = (r) => { const el = r.querySelector('.fp-report'); if (el) return el;
-        for (const e of r.querySelectorAll('*')) if (e.shadowRoot) { const x = f(e.shadowRoot); if (x) return x; }
-        return null; }; const el = f(document); return el !== null && el.dataset.ready === v; }"""
+    ready = "(v) => { const el = (" + FIND_JS + ")('.fp-report'); return el !== null && el.dataset.ready === v; }"
     try:
         page.locator(".fp-report-card").first.scroll_into_view_if_needed()
         page.locator(".fp-report-card .card-header").first.click()
