@@ -433,6 +433,11 @@ def _checked_limits(model, limits, groups):
 
 
 _FLOOR = 1e-6       #: smallest factor on the other surfaces of the fixed-tightest search
+#: resolution of the fixed-tightest factor: once a run at a factor ≤ this exceeds the criterion, the search
+#: stops and reports the bracket's lower end (conservative) — the others' freeplay is then below 0.1 % of
+#: their own limits, which no rigging can tell from none; resolving it further cost the whole-envelope table
+#: ~13 of its longest chain's 16 runs, each 3–6 × a normal run (the others chatter through tiny gaps)
+_RESOLUTION = 1e-3
 
 
 def _fixed_search(limit_g: float, tol: float, has_others: bool):
@@ -442,7 +447,8 @@ def _fixed_search(limit_g: float, tol: float, has_others: bool):
 
     The answer is defined as by a bisection: the largest f found with a(f) ≤ limit in a final bracket
     [lo, hi] with a(hi) > limit and hi − lo ≤ tol·hi (lo = the floor :data:`_FLOOR` counts as meeting the
-    criterion when a(floor) < limit·(1 + tol)).  The bracket is shrunk by safeguarded false position
+    criterion when a(floor) < limit·(1 + tol)), or, once hi ≤ :data:`_RESOLUTION`, the lower end lo of
+    that bracket (the others need less than 0.1 % of their own limits; lo is on the safe side).  The bracket is shrunk by safeguarded false position
     (:func:`_next_factor`): false-position steps on g(f) = a(f) − limit with the Anderson–Björck
     modification, a bisection step (geometric while hi/lo > 2) whenever the last two steps together did
     not halve the bracket, every trial kept ≥ tol·hi/4 inside it — a bounded number of runs, on
@@ -462,7 +468,7 @@ def _fixed_search(limit_g: float, tol: float, has_others: bool):
             lo, hi = _FLOOR, 1.0
             g_lo, g_hi = min(a0 - limit_g, 0.0), a1 - limit_g      # g_lo ≤ 0 < g_hi
             last, n, widths = 0, 0, [hi - lo]
-            while hi - lo > tol * hi:
+            while hi - lo > tol * hi and hi > _RESOLUTION:
                 # a bisection step when the last two steps did not halve the bracket together
                 bisect = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
                 mid = _next_factor(lo, hi, g_lo, g_hi, tol, bisect, (hi if last > 0 else lo) if last else None)
@@ -485,8 +491,12 @@ def _fixed_search(limit_g: float, tol: float, has_others: bool):
                     last = -1
                 widths.append(hi - lo)
             f = lo
-            note = (f"others lowered to {f:.4g} x their own limits (safeguarded false position, "
-                    f"tolerance {tol:g}, {n} steps)")
+            if hi - lo > tol * hi:
+                note = (f"others need less than {hi:.3g} x their own limits (below the search's resolution "
+                        f"{_RESOLUTION:g}): lowered to {f:.4g} x, on the safe side ({n} steps)")
+            else:
+                note = (f"others lowered to {f:.4g} x their own limits (safeguarded false position, "
+                        f"tolerance {tol:g}, {n} steps)")
     a = yield f, None
     return f, note, a
 

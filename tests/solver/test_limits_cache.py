@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import models
-from solver.limits import _FLOOR, _fixed_search, _replay, combined_limits, surface_limits
+from solver.limits import _FLOOR, _RESOLUTION, _fixed_search, _replay, combined_limits, surface_limits
 from solver.study import run_lco
 from solver.timedomain import Disturbance, shared
 
@@ -195,8 +195,9 @@ def test_replay_asks_for_the_search_and_speculates_along_the_last_decision():
 
 
 def test_search_meets_the_tolerance_definition_and_beats_bisection_on_average():
-    """Monotone criteria with the crossing anywhere in (_FLOOR, 1): the answer is the bisection's to
-    within tol·hi, never far more runs, and on average far fewer."""
+    """Monotone criteria with the crossing anywhere in (_FLOOR, 1): above the resolution the answer is the
+    bisection's to within tol·hi; below it the answer meets the criterion and lies under a run at a factor
+    ≤ the resolution that exceeds it (conservative); never far more runs, and on average far fewer."""
     rng = np.random.default_rng(3)
     tol, n_bis, n_new = 1e-3, [], []
     for i in range(60):
@@ -205,7 +206,13 @@ def test_search_meets_the_tolerance_definition_and_beats_bisection_on_average():
                  lambda f: 0.12 * (f / r) ** 0.3][i % 3]
         f_b, nb, (lo, hi) = _plain_bisection(shape, tol=tol)
         f_n, nn, seen = _sequential_search(shape, tol=tol)
-        assert shape(f_n) <= 0.12 and abs(f_n - f_b) <= tol * max(hi, f_n)
+        assert shape(f_n) <= 0.12
+        if r > _RESOLUTION:
+            assert abs(f_n - f_b) <= tol * max(hi, f_n)
+        else:
+            # resolved anyway (the bracket closed first) or stopped under a run at ≤ the resolution that exceeds
+            assert (abs(f_n - f_b) <= tol * max(hi, f_n)
+                    or any(f_n < x <= _RESOLUTION and a > 0.12 for x, a in seen.items()))
         assert nn <= nb + 3
         n_bis.append(nb)
         n_new.append(nn)
@@ -224,3 +231,22 @@ def test_search_ends_within_a_bound_on_noisy_and_step_criteria():
             assert f in (0.0, 1.0, _FLOOR) or seen[f] <= 0.12
             bisection_runs = 2 + np.ceil(np.log2(1.0 / (tol * max(f, _FLOOR))))
             assert n <= 3 * bisection_runs
+
+
+def test_search_stops_at_its_resolution_on_the_safe_side():
+    """A crossing far below the resolution (the others need next to no freeplay) ends after a few runs,
+    with a factor that meets the criterion and a note that says it is below the resolution."""
+    limit, tol, r = 0.12, 1e-3, 3e-6
+
+    def accel(f):
+        return 0.12 * (1 + 0.5 * (f - r))
+    f, n, seen = _sequential_search(accel, limit, tol)
+    f_b, n_b, _ = _plain_bisection(accel, limit, tol)
+    assert accel(f) <= limit and f <= r and n <= 5 < n_b
+    gen = _fixed_search(limit, tol, True)
+    x, _ = next(gen)
+    try:
+        while True:
+            x, _ = gen.send(accel(x))
+    except StopIteration as stop:
+        assert stop.value[0] == f and "below the search's resolution" in stop.value[1]
