@@ -31,7 +31,7 @@ def free_port() -> int:
 
 @contextlib.contextmanager
 def serve_app(port: int | None = None, log_path: Path | None = None, timeout_s: float = 120.0,
-              stop_s: float = 20.0):
+              stop_s: float = 20.0, args: tuple = ()):
     """Run ``panel serve freeplay_app`` from the repository root until the block ends.
 
     Parameters
@@ -45,6 +45,8 @@ def serve_app(port: int | None = None, log_path: Path | None = None, timeout_s: 
         server exits first.
     stop_s : float
         How long the server has to stop after SIGTERM before it is killed [s].
+    args : tuple of str
+        The app's own arguments (``panel serve ... --args ARGS``), e.g. ``("--sweep-results", DIR)``.
 
     Yields
     ------
@@ -58,7 +60,7 @@ def serve_app(port: int | None = None, log_path: Path | None = None, timeout_s: 
     """
     port = port or free_port()
     cmd = [sys.executable, "-m", "panel", "serve", "freeplay_app", "--port", str(port), "--address", "127.0.0.1",
-           "--allow-websocket-origin", f"127.0.0.1:{port}"]
+           "--allow-websocket-origin", f"127.0.0.1:{port}"] + (["--args", *map(str, args)] if args else [])
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     with contextlib.ExitStack() as stack:
         log = stack.enter_context(open(log_path, "w")) if log_path is not None else subprocess.DEVNULL

@@ -7,15 +7,14 @@ Screenshot: build/app_envelope_fill.png.
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
 from freeplay_app.page_probes import HEAT_CELLS_JS, RUN_PLOTTED_JS
+
+from tests.freeplay_app.served import serve_app
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = ROOT / "build"
@@ -59,39 +58,10 @@ def results_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def results_server(results_dir):
     """``panel serve freeplay_app --args --sweep-results DIR`` (port ``FREEPLAY_RESULTS_TEST_PORT`` or a free one)."""
-    port = int(os.environ.get("FREEPLAY_RESULTS_TEST_PORT") or 0)
-    if not port:
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            port = s.getsockname()[1]
     BUILD.mkdir(exist_ok=True)
-    log = open(BUILD / "panel_serve_envelope_fill.log", "w")
-    proc = subprocess.Popen([sys.executable, "-m", "panel", "serve", "freeplay_app", "--port", str(port),
-                             "--address", "127.0.0.1", "--allow-websocket-origin", f"127.0.0.1:{port}",
-                             "--args", "--sweep-results", str(results_dir[0])],
-                            cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")})
-    try:
-        end = time.monotonic() + 120
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"panel serve exited with {proc.returncode}")
-            try:
-                with socket.create_connection(("127.0.0.1", port), timeout=1):
-                    break
-            except OSError:
-                if time.monotonic() > end:
-                    pytest.fail("panel serve did not open its port within 120 s")
-                time.sleep(0.2)
-        yield f"http://127.0.0.1:{port}/freeplay_app"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
-        log.close()
+    port = int(os.environ.get("FREEPLAY_RESULTS_TEST_PORT") or 0) or None
+    with serve_app(port, BUILD / "panel_serve_envelope_fill.log", args=("--sweep-results", results_dir[0])) as srv:
+        yield srv.url
 
 
 @pytest.mark.browser
