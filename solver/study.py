@@ -9,7 +9,8 @@ returns a result dataclass; nothing here knows about the UI.
   (:mod:`solver.rfa_gate`, :mod:`solver.rfa_select`), or a given fit checked; :func:`rfa_check`
   the gate over every tabulated Mach (the ``rfa_check`` JSON block).
 * :func:`run_lco` — one time-domain freeplay run with its LCO metrics and
-  the allowable freeplay by the pilot-seat (or plunge) acceleration criterion.
+  the allowable freeplay by the pilot-seat (or plunge) acceleration criterion, on the gated fit by
+  default (``fit="auto"``; an explicit ``fit="roger"`` or ``rfa=`` is flagged: :func:`ungated_check`).
 * :func:`flutter_analysis` — p-k V-g/V-f data and the state-space boundary.
 * :func:`flutter_path_analysis` — p-k along a path of (density, speed) points,
   the crossing interpolated as Nastran does (a deck's PKNL/PK flutter cards).
@@ -29,16 +30,16 @@ from .model import ModalModel
 from .pk import FlutterCrossing, PkResult, check_speeds, pk_flutter, statespace_flutter
 from .pk_path import PkPathResult, pk_flutter_path
 from .rfa import RFA_ERROR_LIMIT, RationalAero, RogerRFA, default_lag_roots, fit_roger, optimise_lag_roots
-from .rfa_gate import (GATE_ELEMENT_RATIOS, GATE_TOLERANCE, MachCheck, RfaCheck, RfaGateError, gate_fit,
-                       model_fingerprint)
+from .rfa_gate import (GATE_ELEMENT_RATIOS, GATE_TOLERANCE, MachCheck, RfaCheck, RfaGateError, fit_description,
+                       gate_fit, model_fingerprint)
 from . import rfa_cache
 from .rfa_select import select_fit
 from .statespace import assemble_state_space, check_flight_condition
 from .timedomain import Disturbance, TimeResult, check_time_grid, simulate
 
 __all__ = [
-    "ACCELERATION_LIMIT_G", "DEFAULT_N_LAGS", "RFA_FITS", "prepare_rfa", "checked_rfa", "gated_rfa", "rfa_check",
-    "rfa_cache_parts",
+    "ACCELERATION_LIMIT_G", "DEFAULT_N_LAGS", "RFA_FITS", "UNGATED_WARNING", "prepare_rfa", "checked_rfa", "gated_rfa",
+    "rfa_check", "rfa_cache_parts", "ungated_check",
     "LcoStudy", "run_lco", "allowable_freeplay",
     "FlutterStudy", "flutter_analysis", "DfCurve", "describing_function_curve", "default_density",
     "flutter_path_analysis", "reduced_frequency_warning",
@@ -47,7 +48,11 @@ __all__ = [
 ACCELERATION_LIMIT_G = 0.12   #: RMS pilot-seat acceleration criterion [g] (methodology §10)
 DEFAULT_N_LAGS = 4
 
-RFA_FITS = ("roger", "auto")     #: ``fit`` of :func:`prepare_rfa`: today's Roger fit, or the gated choice
+RFA_FITS = ("roger", "auto")     #: ``fit`` of :func:`prepare_rfa` / :func:`run_lco`: the Roger fit, or the gated choice
+#: the warning (and ``rfa_check["failure"]``) of a time-domain run on a fit the gate did not check; ``{why}``
+#: says how the fit was chosen, ``{fit}`` describes it
+UNGATED_WARNING = ("RFA not checked against p-k ({why}: {fit}): the time domain integrates it without the RFA "
+                   "gate, so its flutter boundary may differ from p-k's; the default fit='auto' is gated")
 
 _RFA_CACHE: dict[tuple, RogerRFA] = {}
 _CHECK_CACHE: dict[tuple, tuple] = {}
@@ -70,7 +75,11 @@ def prepare_rfa(model: ModalModel, mach: float | None = None, n_lags: int = DEFA
     least a ratio 2 apart, fitted with ``weights="per-k"``; ≈ 0.1-0.5 s per Mach on the VLA) or
     the roots themselves (unweighted fit).
 
-    ``fit="auto"`` (opt-in): the fit :func:`checked_rfa` chooses (a Roger or a minimum-state fit;
+    The Roger fit (``fit="roger"``, the default here) is *not* checked against p-k: it is the p-k's
+    extrapolation above the table and the gate's reference fit.  A time history integrates the gated fit
+    (:func:`gated_rfa`, :func:`run_lco`'s default); a state space assembled on this fit by hand is ungated.
+
+    ``fit="auto"``: the fit :func:`checked_rfa` chooses (a Roger or a minimum-state fit;
     ``n_lags``/``lag_roots`` ignored), :class:`~solver.rfa_gate.RfaGateError` when none passes the
     gate unless ``accept``.
     """
@@ -218,6 +227,21 @@ def gated_rfa(model: ModalModel, mach: float | None, density_kg_m3: float | None
                        accept=accept)
 
 
+def ungated_check(rfa: RationalAero, why: str) -> dict:
+    """The ``rfa_check`` of a run on a fit the gate did not check (``run_lco(fit="roger")`` or ``rfa=``).
+
+    The keys of :meth:`solver.rfa_gate.MachCheck.summary` (so consumers of a gated block read it too) with
+    ``"gated": False``, ``"passed": False`` (no gate was run), ``"accepted": True`` (the caller chose the
+    fit), the gate's settings ``None``, no ``cases`` and ``"failure"`` = :data:`UNGATED_WARNING`.
+    """
+    d = fit_description(rfa)
+    fit = f"{d['method']}, {d['n_lags']} lags, {d['aero_states']} aerodynamic states, max fit error {rfa.max_error:.1%}"
+    return {"gated": False, "mach": float(rfa.mach), "method": d["method"], "n_lags": d["n_lags"],
+            "aero_states": d["aero_states"], "max_error": float(rfa.max_error), "rms_error": float(rfa.rms_error),
+            "passed": False, "accepted": True, "tolerance": None, "density_kg_m3": None, "speed_range_m_s": None,
+            "max_frequency_hz": None, "cases": [], "failure": UNGATED_WARNING.format(why=why, fit=fit), "tried": []}
+
+
 def default_density(model: ModalModel, density_kg_m3: float | None) -> float:
     if density_kg_m3 is not None:
         return float(density_kg_m3)
@@ -286,7 +310,8 @@ class LcoStudy:
     allowable_freeplay_rad: float | None
     run_time_s: float
     warnings: list = field(default_factory=list)
-    rfa_check: dict | None = None      #: the gate of the fit used (``run_lco(..., fit="auto")``), JSON-ready
+    #: the gate of the fit used, JSON-ready (``"gated"`` False: an ungated fit, :func:`ungated_check`)
+    rfa_check: dict | None = None
 
     def acceleration(self) -> np.ndarray:
         """(n_components, nt) acceleration time histories [m/s²]."""
@@ -323,7 +348,7 @@ def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = N
             duration_s: float = 5.0, dt_s: float = 1e-3, formulation: str = "equivalent-stiffness",
             integrator: str = "auto", element: str | None = None, acceleration_outputs: list | None = None,
             acceleration_limit_g: float = ACCELERATION_LIMIT_G, n_lags: int = DEFAULT_N_LAGS,
-            lag_roots=None, fit: str = "roger", accept_rfa: bool = False,
+            lag_roots=None, fit: str = "auto", accept_rfa: bool = False,
             rfa: RationalAero | None = None) -> LcoStudy:
     """Run one freeplay time history and describe it.
 
@@ -339,11 +364,23 @@ def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = N
     element : str, optional  the element whose hinge the metrics describe (default the first)
     acceleration_outputs : list of output names whose resultant RMS is the criterion
         (default ``model.meta["acceleration_output(s)"]``)
-    n_lags, lag_roots : the Roger fit (:func:`prepare_rfa`) when ``fit="roger"`` (the default)
-    fit : "roger" or "auto" (opt-in: the gated fit of :func:`checked_rfa`; the study carries its
-        ``rfa_check``; :class:`~solver.rfa_gate.RfaGateError` when it fails unless ``accept_rfa``)
+    fit : "auto" (the default) or "roger"
+        "auto": the gated fit (:func:`gated_rfa`: the fit with the fewest aerodynamic states whose state
+        space reproduces p-k, :mod:`solver.rfa_gate`); the study's ``rfa_check`` is its gate (``"gated"``
+        True); :class:`~solver.rfa_gate.RfaGateError` when no fit passes at ``mach`` unless ``accept_rfa``
+        (then ``accepted`` True and a warning).  "roger": the Roger fit of ``n_lags``/``lag_roots``
+        (:func:`prepare_rfa`) *without the gate* (experts, tests of the integrator): the result is
+        flagged, see :data:`UNGATED_WARNING`.
+    n_lags, lag_roots : the Roger fit of ``fit="roger"`` only (refused with ``fit="auto"``, which chooses its own)
+    accept_rfa : bool  run on a fit that failed the gate (``fit="auto"``) instead of raising
     rfa : RationalAero, optional  use this fit of the model's table at ``mach`` (overrides ``fit``,
-        ``n_lags``, ``lag_roots``; e.g. one returned by :func:`checked_rfa`)
+        ``n_lags``, ``lag_roots``); not gated here, so the result is flagged as for ``fit="roger"``
+
+    The ``rfa_check`` of the study (JSON-ready, :meth:`LcoStudy.summary`): for the gated fit
+    :meth:`solver.rfa_gate.MachCheck.summary` plus ``"gated": True``; for an ungated fit (``fit="roger"``
+    or ``rfa=``) the same keys with ``"gated": False``, ``"passed": False`` (no gate was run),
+    ``"accepted": True`` (the caller chose the fit), no ``cases`` and ``"failure"`` saying why
+    (:func:`ungated_check`); ``warnings`` then holds the same sentence.
 
     Validity: V > 0 and ρ > 0 are refused otherwise (before any work, as is
     a time grid beyond :func:`solver.timedomain.check_time_grid`'s limits);
@@ -373,19 +410,27 @@ def run_lco(model: ModalModel, speed_m_s: float, density_kg_m3: float | None = N
     for name in acceleration_outputs:
         model.output(name)
     mach = float(model.gaf.mach[0]) if mach is None else float(mach)
+    if fit not in RFA_FITS:
+        raise ValueError(f"fit must be one of {RFA_FITS}, got {fit!r}")
+    if rfa is None and fit == "auto" and (lag_roots is not None or n_lags != DEFAULT_N_LAGS):
+        raise ValueError("n_lags and lag_roots set the Roger fit of fit='roger' (ungated); fit='auto' (the "
+                         "default, gated) chooses its own fit: pass fit='roger' with them")
     warnings = []
-    gate = None
     if rfa is not None:
         if abs(float(rfa.mach) - mach) > 1e-12:
             raise ValueError(f"rfa is a fit at Mach {rfa.mach:g}, the run is at Mach {mach:g}")
+        gate = ungated_check(rfa, "rfa= given")
+        warnings.append(gate["failure"])
     elif fit == "auto":
         rfa, chk = gated_rfa(model, mach, rho, accept=accept_rfa)
-        gate = chk.summary()
+        gate = {**chk.summary(), "gated": True}
         if not chk.passed:
             warnings.append(f"accepted although it failed the RFA gate: {chk.failure_message}")
     else:
         rfa = prepare_rfa(model, mach, n_lags, lag_roots, fit=fit)
-    if fit == "roger" and isinstance(rfa, RogerRFA) and rfa.max_error > RFA_ERROR_LIMIT:
+        gate = ungated_check(rfa, "fit='roger' given")
+        warnings.append(gate["failure"])
+    if not gate["gated"] and isinstance(rfa, RogerRFA) and rfa.max_error > RFA_ERROR_LIMIT:
         warnings.append(f"Roger RFA at Mach {mach:g} fits the GAF table to {rfa.max_error:.1%} "
                         f"(limit {RFA_ERROR_LIMIT:.0%}): the time domain uses it anyway")
     ss = assemble_state_space(model, rfa, rho, speed_m_s)

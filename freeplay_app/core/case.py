@@ -421,7 +421,8 @@ def rfa_gate(model: ModalModel, machs, accept: bool = False, density_kg_m3: floa
 def rfa_block(mach_summary: dict) -> dict:
     """The ``rfa_check`` entry of one Mach from :meth:`solver.rfa_gate.MachCheck.summary`: method,
     lags/states, max and RMS fit error, the worst Δspeed and Δfrequency over the gate's cases, passed
-    (``accepted``: used although it failed), the failed check and the cases in full."""
+    (``accepted``: used although it failed), the failed check and the cases in full; ``gated`` False for a
+    fit the gate did not check (:func:`solver.study.ungated_check`, a Python-API run with ``fit="roger"``)."""
     cases = mach_summary["cases"]
 
     def worst(key):
@@ -435,7 +436,8 @@ def rfa_block(mach_summary: dict) -> dict:
             "accepted": mach_summary["accepted"],
             "failed_check": None if not bad else f"{bad[0]['name']}: {bad[0]['failure']}",
             "failure": mach_summary["failure"], "tolerance": mach_summary["tolerance"],
-            "speed_range_m_s": mach_summary["speed_range_m_s"], "cases": cases}
+            "speed_range_m_s": mach_summary["speed_range_m_s"], "cases": cases,
+            "gated": mach_summary.get("gated", True)}
 
 
 def flight(model: ModalModel, case: Case, flags: Mapping | None = None,

@@ -189,21 +189,63 @@ def test_gate_on_the_aircraft_mach_05():
 
 
 def test_run_lco_on_the_gated_fit(airfoil):
-    """Opt-in: run_lco(fit="auto") integrates the gated fit and carries its check; the default is unchanged."""
+    """run_lco integrates the gated fit by default and carries its passed check (``gated`` True)."""
     from solver.study import run_lco
-    base = run_lco(airfoil, 9.0, duration_s=0.5)
-    assert "rfa_check" not in base.summary()
-    auto = run_lco(airfoil, 9.0, duration_s=0.5, fit="auto")
+    auto = run_lco(airfoil, 9.0, duration_s=0.5)
     fit, chk = checked_rfa(airfoil, 0.0)
     s = auto.summary()
-    assert s["rfa_check"]["passed"] and s["rfa_check"]["aero_states"] == fit.n_aero_states
+    assert s["rfa_check"]["gated"] is True and s["rfa_check"]["passed"] and not s["rfa_check"]["accepted"]
+    assert s["rfa_check"]["aero_states"] == fit.n_aero_states and s["rfa_check"]["method"] == chk.method
+    assert len(s["rfa_check"]["cases"]) == len(chk.cases) and not any("RFA" in w for w in s["warnings"])
     assert auto.result.x.shape[0] == 2 * airfoil.n_modes + fit.n_aero_states
-    same = run_lco(airfoil, 9.0, duration_s=0.5, rfa=fit)
-    np.testing.assert_array_equal(same.result.x, auto.result.x)
+    np.testing.assert_array_equal(run_lco(airfoil, 9.0, duration_s=0.5, fit="auto").result.x, auto.result.x)
     with pytest.raises(ValueError, match="Mach"):
         run_lco(airfoil, 9.0, duration_s=0.1, rfa=dataclasses.replace(fit, mach=0.5))
     with pytest.raises(ValueError, match="element_ratios"):
         gate_fit(airfoil, fit, element_ratios=(1.0,))
+    # n_lags / lag_roots belong to the ungated Roger fit: with the default fit they are refused, not ignored
+    for kw in ({"n_lags": 6}, {"lag_roots": "optimised"}):
+        with pytest.raises(ValueError, match="fit='roger'"):
+            run_lco(airfoil, 9.0, duration_s=0.1, **kw)
+    with pytest.raises(ValueError, match="fit must be one of"):
+        run_lco(airfoil, 9.0, duration_s=0.1, fit="best")
+
+
+def test_an_ungated_fit_is_flagged(airfoil):
+    """An explicit fit="roger" or rfa= runs (experts, tests of the integrator) but says it was not checked:
+    a warning and ``rfa_check`` with ``gated`` False, ``passed`` False, ``accepted`` True and no cases; the
+    CLI's rfa block (freeplay_app.core.case.rfa_block) reads it."""
+    from freeplay_app.core.case import rfa_block
+    from solver.study import run_lco
+    fit, _ = checked_rfa(airfoil, 0.0)
+    rog = run_lco(airfoil, 9.0, duration_s=0.5, fit="roger")
+    given = run_lco(airfoil, 9.0, duration_s=0.5, rfa=fit)
+    auto = run_lco(airfoil, 9.0, duration_s=0.5)
+    np.testing.assert_array_equal(given.result.x, auto.result.x)          # the same fit integrates the same
+    assert rog.result.x.shape[0] == 2 * airfoil.n_modes + prepare_rfa(airfoil).n_aero_states
+    for st, why in ((rog, "fit='roger' given"), (given, "rfa= given")):
+        c = st.summary()["rfa_check"]
+        assert c["gated"] is False and c["passed"] is False and c["accepted"] is True and c["cases"] == []
+        assert c["failure"].startswith(f"RFA not checked against p-k ({why}: ") and c["mach"] == 0.0
+        assert c["failure"] in st.warnings
+        b = rfa_block(c)
+        assert b["gated"] is False and not b["passed"] and b["failed_check"] is None and b["d_speed"] is None
+    assert rog.rfa_check["method"] == "roger" and rog.rfa_check["aero_states"] == 12
+    assert rfa_block(auto.rfa_check)["gated"] is True
+
+
+def test_a_poor_fit_is_refused_by_default(airfoil):
+    """The delayed table of the CLI's gate tests (no fit of the selection passes): run_lco refuses it by
+    default with the gate's one line, runs it with accept_rfa=True carrying the failed check."""
+    from solver.study import run_lco
+    bad = _delayed_table(airfoil, tau=20.0)
+    with pytest.raises(RfaGateError, match="^RFA gate failed at Mach 0: ") as err:
+        run_lco(bad, 8.0, duration_s=0.2)
+    assert "--accept-rfa" in str(err.value) and not err.value.check.passed
+    st = run_lco(bad, 8.0, duration_s=0.2, accept_rfa=True)
+    c = st.summary()["rfa_check"]
+    assert c["gated"] is True and c["passed"] is False and c["accepted"] is True and c["cases"]
+    assert any(w.startswith("accepted although it failed the RFA gate: RFA gate failed at Mach 0") for w in st.warnings)
 
 
 def test_pk_grid_artefacts_are_dropped(airfoil):

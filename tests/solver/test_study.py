@@ -105,7 +105,9 @@ def test_reduced_frequency_outside_the_table_is_flagged():
     keep = m.gaf.k <= 0.4
     cut = GafTable(mach=m.gaf.mach, k=m.gaf.k[keep], q=m.gaf.q[:, keep], ref_chord_m=m.gaf.ref_chord_m)
     m2 = type(m)(**{**m.__dict__, "gaf": cut})
-    st = run_lco(m2, 17.447, disturbance=Disturbance("modal", 0.01), duration_s=3.0)
+    # fit="roger" (ungated): this test is of the integrator's reduced-frequency check on a synthetic, cut table
+    # (no fit of it passes the gate at "flap at 0.25"; the default fit="auto" refuses it)
+    st = run_lco(m2, 17.447, disturbance=Disturbance("modal", 0.01), duration_s=3.0, fit="roger")
     assert st.metrics.is_lco
     assert any("above the GAF table's k_max 0.4: the RFA is extrapolated" in x for x in st.summary()["warnings"])
     assert not any("reduced frequency" in x for x in run_lco(m, 17.447, duration_s=3.0).warnings)
