@@ -24,7 +24,7 @@ from models.agard.fe_check import fe_plate_frequencies  # noqa: E402
 from models.agard.plate import AgardGeometry, AgardMaterial, build_ritz_plate, thickness_ratio  # noqa: E402
 from solver.model import GafTable, ModalModel  # noqa: E402
 from solver.pk import max_growth_rate, statespace_flutter  # noqa: E402
-from solver.study import describing_function_curve, flutter_analysis, prepare_rfa, run_lco  # noqa: E402
+from solver.study import describing_function_curve, flutter_analysis, gated_rfa, run_lco  # noqa: E402
 from solver.timedomain import Disturbance  # noqa: E402
 
 DOCS = Path(__file__).parent
@@ -519,20 +519,32 @@ def main():
     out += ["", "## Root freeplay ±0.5°, initial root rotation 4°", "",
             "**Where our model can have a freeplay LCO** (Kholodar: the free-root system flutters and the",
             "nominal one does not; the equivalent stiffness then settles where the system is neutrally stable).",
-            "Unstable speed intervals of the RFA state-space model, 20-500 m/s (1 m/s grid, bisection-refined):", "",
+            "Unstable speed intervals of the RFA state-space model, 20-500 m/s (1 m/s grid, bisection-refined):", ""]
+    rfas, checks = {}, {}
+    for c in THESIS_CONDITIONS:          # the fit every time history and state-space table below integrates
+        rfas[c["mach"]], checks[c["mach"]] = gated_rfa(m, c["mach"], c["density_kg_m3"])
+    out += ["Aerodynamics of every state-space table and time history of this section: the gated rational "
+            "approximation of each GAF Mach (`solver.study.gated_rfa`: the fit with the fewest aerodynamic states "
+            "whose state space reproduces p-k's flutter speed and frequency within 2 %, root nominal and at 0, "
+            "0.25, 0.5 × its stiffness; the shipped table `models/data/rfa_fits`): "
+            + "; ".join(f"Mach {mc:g} {k.method} ({k.n_lags} lags, {k.aero_states} aerodynamic states, fit error "
+                        f"{k.max_error:.1%}, gate {'passed' if k.passed else 'FAILED'})" for mc, k in checks.items())
+            + ". (Before issue 15: the ungated 4-lag geometric Roger fit, 40 aerodynamic states.) The "
+            "describing-function column still uses that Roger fit's state space "
+            "(`solver.study.describing_function_curve`).", "",
             "| Mach | ρ (kg/m³) | nominal root (×1) | free root (×0) |", "|---|---|---|---|"]
-    rfas = {}
     for c in THESIS_CONDITIONS:
-        rfas[c["mach"]] = rfa = prepare_rfa(m, c["mach"])
+        rfa = rfas[c["mach"]]
         out.append(f"| {c['mach']} | {c['density_kg_m3']} | {fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 1.0))} | "
                    f"{fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 0.0))} |")
     out += ["", f"Since issue 7 the all-movable tables are on the clamped wing's converged lattice ({N_CHORD} × "
             f"{agard_grid(g).n // 2 // N_CHORD} boxes per half, `models.agard.aero.LATTICE`). The root-freeplay",
             "results depend on it more than the clamped flutter speed does: the LCO window is the narrow speed",
             "range between the end of one nominal-root instability and the start of the next, and those edges move",
-            "with the lattice (M 0.678, ρ 0.15 kg/m³, the same structure and RFA order, only the strips changed):", "",
+            "with the lattice (M 0.678, ρ 0.15 kg/m³, the same structure, only the strips changed):", "",
             "| strips per half | nominal root (×1) | free root (×0) | LCO window (m/s) |", "|---|---|---|---|"]
     s_am = build_structure("all-movable", n_modes=10)
+    lattice_fits = []
     for asp in (1.0, 0.5, MAX_ASPECT):
         gr = agard_grid(g, n_chord=N_CHORD, max_aspect=asp)
         if asp == MAX_ASPECT:
@@ -541,10 +553,14 @@ def main():
             ql = agard_gaf_table(s_am, (0.678,), AGARD_K, gr)
             ml = dataclasses.replace(m, gaf=GafTable(mach=np.array([0.678]), k=np.array(AGARD_K), q=ql,
                                                      ref_chord_m=g.root_chord_m))
-            rl = prepare_rfa(ml, 0.678)
+            rl, lchk = gated_rfa(ml, 0.678, 0.15, accept=True)   # no time history on these lattices
+            lattice_fits.append(f"{gr.n // 2 // N_CHORD} strips: {lchk.method}, {lchk.aero_states} aerodynamic "
+                                f"states, gate {'passed' if lchk.passed else 'FAILED'}")
         wl = lco_windows(ml, rl, 0.15)
         out.append(f"| {gr.n // 2 // N_CHORD} | {fmt_intervals(unstable_intervals(ml, rl, 0.15, 1.0))} | "
                    f"{fmt_intervals(unstable_intervals(ml, rl, 0.15, 0.0))} | {fmt_windows(wl)} |")
+    out += ["", "(Each lattice's own gated fit at Mach 0.678: " + "; ".join(lattice_fits) + "; the converged "
+            "lattice's as above.)"]
     out += ["", "Until issue 7 the study was made on 14 strips (the first row); its 19-21 Hz LCO of small amplitude at",
             "250-270 m/s is gone on the converged lattice, where 250-267 m/s is inside the nominal-root flutter.", ""]
     # where the LCO lives: the linear criterion over density

@@ -41,7 +41,7 @@ from solver.lco import G0  # noqa: E402
 from solver.limits import (HINGE_MOMENT_FRACTION, FlightPoint, hinge_moment_amplitude,  # noqa: E402
                            initial_condition_table, modal_extremes, run_many, scaling_check)
 from solver.statespace import assemble_state_space  # noqa: E402
-from solver.study import prepare_rfa, run_lco  # noqa: E402
+from solver.study import gated_rfa, run_lco  # noqa: E402
 from solver.timedomain import Disturbance  # noqa: E402
 
 DOCS = ROOT / "docs"
@@ -68,8 +68,8 @@ def fnum(v, fmt="{:.3f}", none="—"):
 def stability_maps(name, points) -> dict:
     """Per surface (and ``"all"`` = nominal): growth rate of the state space with FS = 0 on the surface.
 
-    The system the time domain integrates (RFA state space, matched point,
-    tabulated GAF Mach): it flutters when its largest eigenvalue real part is
+    The system the time domain integrates (the gated RFA's state space, :func:`solver.study.gated_rfa`,
+    matched point, tabulated GAF Mach): it flutters when its largest eigenvalue real part is
     > 0 (`StateSpace.growth_rate`); the frequency is that eigenvalue's.
     """
     m = models.build_cached(name)
@@ -83,7 +83,7 @@ def stability_maps(name, points) -> dict:
                 ratios[names.index(e)] = 0.0
         rows = []
         for p in points:
-            ss = assemble_state_space(m, prepare_rfa(m, p.mach), p.density_kg_m3, p.speed_m_s)
+            ss = assemble_state_space(m, gated_rfa(m, p.mach, p.density_kg_m3)[0], p.density_kg_m3, p.speed_m_s)
             g, lam = ss.growth_rate(ratios)
             rows.append({"mach": p.flight_mach, "altitude_ft": p.altitude_ft, "flutters": bool(g > 0),
                          "growth_1_s": g, "flutter_frequency_hz": abs(lam.imag) / (2 * np.pi)})
@@ -438,6 +438,26 @@ def _findings(maps, tables):
     return "\n".join(out)
 
 
+def rfa_paragraph(machs=(0.3, 0.5, 0.7, 0.9)) -> str:
+    """Which fit every time history and state-space map below integrates, per model and GAF Mach."""
+    parts = []
+    for name in MODELS:
+        m = models.build_cached(name)
+        fits = []
+        for mach in machs:
+            _, c = gated_rfa(m, mach)
+            fits.append(f"Mach {mach:g} {c.method} ({c.n_lags} lags, {c.aero_states} aerodynamic states, fit error "
+                        f"{c.max_error:.1%}, gate {'passed' if c.passed else 'FAILED'})")
+        parts.append(f"{KIND[name]}: " + "; ".join(fits))
+    return ("Aerodynamics: every time history, allowable freeplay and state-space map below integrates the gated "
+            "rational approximation of its GAF Mach (`solver.study.gated_rfa`, the fit with the fewest aerodynamic "
+            "states whose state space reproduces p-k's flutter speed and frequency within 2 %, nominal and each "
+            "element at 0, 0.25, 0.5 × its stiffness; the shipped table `models/data/rfa_fits`): "
+            + " — ".join(parts) + ". (Before issue 15 the time domain integrated the ungated 4-lag geometric "
+            "Roger fit, 136 aerodynamic states at every Mach.) The describing-function amplitudes (§4) still come "
+            "from the eigenvalues of that Roger fit's state space (`solver.study.describing_function_curve`).\n")
+
+
 def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, extremes, timing, total):
     date = datetime.date.today().isoformat()
     L = []
@@ -454,6 +474,7 @@ def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, ex
         "acceleration (seat_ax, seat_ay, seat_az) over the converged window ≤ 0.12 g; δ_allow = δ0 · 0.12 g / "
         "a_rms(δ0) (methodology §10). Runs: 5 s, exact piecewise-affine propagator where it applies, the initial "
         "disturbance a hinge rotation of 2 δ0 of the studied surface (the `freeplay` CLI default for aircraft).\n")
+    add(rfa_paragraph())
 
     add("## Command line\n")
     add("```bash\n"

@@ -20,7 +20,7 @@ from models.theodorsen import jones_roger_coefficients
 from solver.pk import statespace_flutter
 from solver.rfa import RogerRFA
 from solver.statespace import assemble_state_space
-from solver.study import describing_function_curve, flutter_analysis, prepare_rfa, run_lco
+from solver.study import describing_function_curve, flutter_analysis, gated_rfa, prepare_rfa, run_lco
 from solver.timedomain import Disturbance, simulate
 
 __all__ = ["ValidationRow", "ROWS", "row", "run_rows", "markdown"]
@@ -154,7 +154,7 @@ for _u in CONNER_LCO:
 @row("method-identity")
 def _method_identity():
     m = models.build("airfoil")
-    rfa = prepare_rfa(m)
+    rfa, chk = gated_rfa(m, None)                 # the fit the time domain integrates
     ss = assemble_state_space(m, rfa, 1.225, 17.447)
     d = LCO_DISTURBANCE
     es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
@@ -166,7 +166,8 @@ def _method_identity():
         tolerance_kind="absolute",
         details={"equivalent_stiffness": "RK (DOP853, rtol 1e-12) evaluating FS(δ)·GK_e every step",
                  "offset_moment": "exact piecewise-affine propagator with offset moments",
-                 "speed_m_s": 17.447, "switches": [len(es.switch_times), len(om.switch_times)]})]
+                 "speed_m_s": 17.447, "switches": [len(es.switch_times), len(om.switch_times)],
+                 "rfa": f"{chk.method}, {chk.aero_states} aerodynamic states (gated)"})]
 
 
 @row("homogeneity")

@@ -9,7 +9,7 @@ from models.agard import (EXPERIMENT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS, T
                           build_structure, fictitious_mass_check)
 from models.agard.plate import build_ritz_plate
 from solver.statespace import assemble_state_space
-from solver.study import flutter_analysis, prepare_rfa
+from solver.study import flutter_analysis, gated_rfa
 from solver.timedomain import Disturbance, simulate
 
 from .validation_registry import ValidationRow, row
@@ -153,11 +153,13 @@ def _agard_fm():
 def _agard_identity():
     m = models.build("agard")
     c = THESIS_CONDITIONS[0]
-    ss = assemble_state_space(m, prepare_rfa(m, c["mach"]), c["density_kg_m3"], c["speed_m_s"])
+    rfa, chk = gated_rfa(m, c["mach"], c["density_kg_m3"])          # the fit the time domain integrates
+    ss = assemble_state_space(m, rfa, c["density_kg_m3"], c["speed_m_s"])
     d = Disturbance("hinge", np.deg2rad(4.0))
     es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
     om = simulate(ss, d, duration_s=1.0, formulation="offset-moment", integrator="exact")
     err = float(np.abs(es.hinge[0] - om.hinge[0]).max() / np.abs(om.hinge[0]).max())
     return [ValidationRow("agard-method-identity", err, 0.0, "max abs(Δθ) / max abs(θ) over 1 s", 1e-6,
                           "methodology §5 (same freeplay law, two formulations)", tolerance_kind="absolute",
-                          details={"condition": c, "switches": [len(es.switch_times), len(om.switch_times)]})]
+                          details={"condition": c, "switches": [len(es.switch_times), len(om.switch_times)],
+                                   "rfa": f"{chk.method}, {chk.aero_states} aerodynamic states (gated)"})]

@@ -25,7 +25,7 @@ import models
 from solver.atmosphere import matched_point_ft
 from solver.limits import FlightPoint, scaling_check
 from solver.statespace import assemble_state_space
-from solver.study import describing_function_curve, prepare_rfa, run_lco
+from solver.study import describing_function_curve, gated_rfa, run_lco
 from solver.timedomain import Disturbance, simulate
 
 from .validation_registry import ValidationRow, row
@@ -126,7 +126,8 @@ def df_vs_time_domain(model_name: str = "vla-bush", element: str = "elevator", p
 def _vla_identity():
     m = models.build_cached("vla-bush").with_freeplay({"elevator": VLA_FREEPLAY_RAD})
     p = matched(*IDENTITY_POINT)
-    ss = assemble_state_space(m, prepare_rfa(m, p.mach), p.density_kg_m3, p.speed_m_s)
+    rfa, chk = gated_rfa(m, p.mach, p.density_kg_m3)          # the fit the time domain integrates
+    ss = assemble_state_space(m, rfa, p.density_kg_m3, p.speed_m_s)
     d = disturbance("elevator", VLA_FREEPLAY_RAD)
     es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
     om = simulate(ss, d, duration_s=1.0, formulation="offset-moment", integrator="exact")
@@ -140,7 +141,8 @@ def _vla_identity():
                                    "diverged_at_s": [es.diverged_at, om.diverged_at],
                                    "equivalent_stiffness": "RK (DOP853, rtol 1e-12, atol 1e-14), FS(δ)·GK_e",
                                    "offset_moment": "exact piecewise-affine propagator, offset moments",
-                                   "notes": [es.note, om.note]})]
+                                   "notes": [es.note, om.note],
+                                   "rfa": f"{chk.method}, {chk.aero_states} aerodynamic states (gated)"})]
 
 
 @row("vla-homogeneity")
