@@ -30,7 +30,7 @@ import numpy as np
 
 import models
 from solver.statespace import assemble_state_space
-from solver.study import prepare_rfa
+from solver.study import gated_rfa
 from solver.timedomain import Disturbance, simulate
 
 AIRCRAFT = dict(model="vla-actuator", element="elevator", freeplay_deg=0.4, mach=0.5,
@@ -88,7 +88,9 @@ def aircraft_state_space(all_surfaces: bool = False):
     m = m.with_elements([e.with_freeplay(fp if (all_surfaces or e.name == c["element"]) else 0.0)
                          for e in m.elements])
     point = next(p for p in m.meta["flight_points"] if p["label"] == c["flight_point"])
-    ss = assemble_state_space(m, prepare_rfa(m, mach=c["mach"]), point["density_kg_m3"], point["speed_m_s"])
+    # the fit the time domain integrates (the gated choice, as every run_lco)
+    ss = assemble_state_space(m, gated_rfa(m, c["mach"], point["density_kg_m3"])[0], point["density_kg_m3"],
+                              point["speed_m_s"])
     dist = Disturbance("hinge", 2.0 * fp, element=c["element"])
     return ss, dist, [e.name for e in m.elements].index(c["element"])
 
@@ -102,7 +104,7 @@ def run(repeats: int = 5, aircraft: bool = True, airfoil: bool = True) -> dict:
             cases.append(_case(name, ss, dist, AIRCRAFT["duration_s"], REFERENCE, repeats, element=i))
     if airfoil:
         m = models.build("airfoil")
-        rfa = prepare_rfa(m)
+        rfa = gated_rfa(m, None)[0]
         for v in AIRFOIL_SPEEDS:
             cases.append(_case(f"airfoil-{v:g}", assemble_state_space(m, rfa, 1.225, v),
                                Disturbance("modal", 0.01, mode=0), 5.0, dict(integrator="exact"), repeats))

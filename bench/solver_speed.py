@@ -29,7 +29,7 @@ import numpy as np
 
 import models
 from solver.statespace import assemble_state_space
-from solver.study import prepare_rfa
+from solver.study import gated_rfa
 from solver.timedomain import Disturbance, simulate
 
 CASES = (6.453, 17.447)
@@ -93,7 +93,9 @@ def _aircraft_case(repeats, baseline_repeats, equal_accuracy=True) -> dict:
     # freeplay on the studied surface only; the other hinges stay linear (nominal stiffness)
     m = m.with_elements([e.with_freeplay(fp if e.name == c["element"] else 0.0) for e in m.elements])
     point = next(p for p in m.meta["flight_points"] if p["label"] == c["flight_point"])
-    ss = assemble_state_space(m, prepare_rfa(m, mach=c["mach"]), point["density_kg_m3"], point["speed_m_s"])
+    # the fit the time domain integrates (the gated choice, as every run_lco)
+    ss = assemble_state_space(m, gated_rfa(m, c["mach"], point["density_kg_m3"])[0], point["density_kg_m3"],
+                              point["speed_m_s"])
     dist = Disturbance("hinge", 2.0 * fp, element=c["element"])
     i = [e.name for e in m.elements].index(c["element"])
     return _case(f"{c['model']}-{c['element']}-M{c['mach']:g}", ss, dist, c["duration_s"], repeats,
@@ -102,7 +104,7 @@ def _aircraft_case(repeats, baseline_repeats, equal_accuracy=True) -> dict:
 
 def run(repeats: int = 7, baseline_repeats: int = 2, aircraft: bool = True, equal_accuracy: bool = True) -> dict:
     m = models.build("airfoil")
-    rfa = prepare_rfa(m)
+    rfa = gated_rfa(m, None)[0]
     cases = [_case(f"airfoil-{v:g}", assemble_state_space(m, rfa, 1.225, v), DISTURBANCE, 5.0, repeats,
                    baseline_repeats) for v in CASES]
     if aircraft:

@@ -15,7 +15,11 @@ equivalent stiffnesses an LCO passes through, :data:`GATE_ELEMENT_RATIOS`):
   ``tolerance`` (2 %) of p-k's, or neither flutters in the range;
 * no instability of the state space where p-k is stable (a grid speed where
   the state space is unstable, p-k is not and no p-k crossing is within
-  ``tolerance``) up to the top of the range.
+  ``tolerance``) up to the top of the range;
+* no unstable state-space root above the band at any grid speed (damping
+  g = 2 Re λ/|λ| > :data:`G_NOISE`): p-k is not compared there, but the time
+  domain integrates every root and would diverge (a flutter-band-weighted
+  Roger fit of vla-actuator at Mach 0.7 had a 2 kHz root at +55 1/s).
 
 A p-k onset that no grid speed shows unstable (onset and return to stable
 between two grid speeds) is confirmed by p-k on :data:`N_REFINE` speeds over
@@ -152,6 +156,8 @@ class GateCase:
     passed: bool
     failure: str | None = None
     pk_unconfirmed_m_s: list = field(default_factory=list)   #: p-k onsets dropped by the refinement
+    #: [speed m/s, frequency Hz] of the first unstable state-space root above the band (None: none)
+    out_of_band: list | None = None
 
     def summary(self) -> dict:
         return dict(self.__dict__)
@@ -354,18 +360,37 @@ def pk_reference(model: ModalModel, mach: float, density: float, speeds, ratios,
     return ref
 
 
-def _growth(model, fit, density, v, ratios, fmax) -> tuple[float, float]:
-    """Largest real part [1/s] of the in-band eigenvalues of the state matrix and its frequency [Hz]."""
+def _growth(model, fit, density, v, ratios, fmax, out_of_band: bool = False):
+    """Largest real part [1/s] of the in-band eigenvalues of the state matrix and its frequency [Hz]; with
+    ``out_of_band`` also the (real part, frequency) of the least stable root above the band whose damping
+    g = 2 Re/|λ| exceeds :data:`G_NOISE` (``None`` when every out-of-band root is stable)."""
     lam = np.linalg.eigvals(assemble_state_space(model, fit, density, v).matrix(ratios))
-    lam = lam[np.abs(lam.imag) / (2 * np.pi) <= fmax]
-    i = int(np.argmax(lam.real))
-    return float(lam[i].real), float(abs(lam[i].imag) / (2 * np.pi))
+    inband = np.abs(lam.imag) / (2 * np.pi) <= fmax
+    lin = lam[inband]
+    i = int(np.argmax(lin.real))
+    res = (float(lin[i].real), float(abs(lin[i].imag) / (2 * np.pi)))
+    if not out_of_band:
+        return res
+    lo = lam[~inband]
+    lo = lo[2 * lo.real > G_NOISE * np.abs(lo)]
+    if not lo.size:
+        return res, None
+    j = int(np.argmax(lo.real))
+    return res, (float(lo[j].real), float(abs(lo[j].imag) / (2 * np.pi)))
 
 
 def _statespace_scan(model, fit, density, speeds, ratios, fmax):
-    """(unstable (nv,) bool, first onset (speed, frequency) or None) of the state space in-band."""
-    gr = np.array([_growth(model, fit, density, v, ratios, fmax) for v in speeds])
+    """(unstable (nv,) bool, first onset (speed, frequency) or None, first out-of-band instability (speed,
+    frequency) or None) of the state space: the time domain integrates every root, the band only limits
+    what is compared with p-k."""
+    both = [_growth(model, fit, density, v, ratios, fmax, out_of_band=True) for v in speeds]
+    gr = np.array([b[0] for b in both])
+    oob = next(((float(v), b[1][1]) for v, b in zip(speeds, both) if b[1] is not None), None)
     unstable = gr[:, 0] > 0
+    return (*_first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable), oob)
+
+
+def _first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable):
     if unstable[0]:
         return unstable, (float(speeds[0]), float(gr[0, 1]))
     for i in range(speeds.size - 1):
@@ -382,7 +407,7 @@ def _statespace_scan(model, fit, density, speeds, ratios, fmax):
     return unstable, None
 
 
-def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol) -> GateCase:
+def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, oob=None, fmax=np.inf) -> GateCase:
     vs, fs = ss_onset if ss_onset is not None else (None, None)
     vp, fp = ref.flutter_speed_m_s, ref.flutter_frequency_hz
     dv = df = None
@@ -415,10 +440,15 @@ def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol) -
         at = f" (first state-space onset {vs:.4g} m/s, {fs:.4g} Hz)" if vs is not None and vs <= spurious else ""
         failures.append(f"the state space is unstable at {spurious:.4g} m/s{at} where p-k is stable "
                         f"(spurious instability below the top of the range, {speeds[-1]:.4g} m/s)")
+    if oob is not None:
+        failures.append(f"the state space has an unstable root at {oob[1]:.4g} Hz from {oob[0]:.4g} m/s, above the "
+                        f"{fmax:.4g} Hz band p-k is compared in (the time domain integrates every root: it would "
+                        f"diverge)")
     return GateCase(name=name, stiffness_ratios=[float(r) for r in ratios], pk_speed_m_s=vp, pk_frequency_hz=fp,
                     ss_speed_m_s=vs, ss_frequency_hz=fs, d_speed=dv, d_frequency=df, spurious_speed_m_s=spurious,
                     passed=not failures, failure="; ".join(failures) or None,
-                    pk_unconfirmed_m_s=list(ref.unconfirmed_m_s))
+                    pk_unconfirmed_m_s=list(ref.unconfirmed_m_s),
+                    out_of_band=None if oob is None else [float(oob[0]), float(oob[1])])
 
 
 def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, density: float | None = None,
@@ -459,8 +489,8 @@ def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, de
     cases = []
     for name, ratios in gate_cases(model, element_ratios):
         ref = pk_reference(model, mach, density, speeds, ratios, fmax, extrapolation, pk_solver)
-        unstable, onset = _statespace_scan(model, fit, density, speeds, ratios, fmax)
-        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance))
+        unstable, onset, oob = _statespace_scan(model, fit, density, speeds, ratios, fmax)
+        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance, oob, fmax))
         if stop_at_first_failure and not cases[-1].passed:
             break
     desc = fit_description(fit)

@@ -295,6 +295,31 @@ def sized(variant: str = "actuator") -> str:
     return "\n".join(out)
 
 
+def gated_fits(names=("vla-bush", "vla-actuator")) -> str:
+    """The fit the time domain integrates per GAF Mach (:func:`solver.study.gated_rfa`, the RFA gate's choice) with
+    its gate: markdown (``docs/vla_aero.md``); ``python -m models.aero.report --gated-rfa``."""
+    import models
+    from solver.study import gated_rfa, prepare_rfa
+
+    out = ["| model | Mach | fit integrated | aerodynamic states | max / rms fit error | worst Δspeed / Δfrequency "
+           "over the gate's cases (— : neither flutters in its range) | gate | 4 geometric lags (before): states, max error |",
+           "|---|---|---|---|---|---|---|---|"]
+    for name in names:
+        m = models.build_cached(name)
+        for mach in np.atleast_1d(m.gaf.mach):
+            _, c = gated_rfa(m, float(mach), accept=True)
+            old = prepare_rfa(m, float(mach))
+
+            def worst(key):
+                v = [getattr(x, key) for x in c.cases if getattr(x, key) is not None]
+                return f"{max(v, key=abs):+.2%}" if v else "—"
+            out.append(f"| {name} | {float(mach):g} | {c.method}, {c.n_lags} lag roots | {c.aero_states} | "
+                       f"{c.max_error:.3f} / {c.rms_error:.3f} | {worst('d_speed')} / {worst('d_frequency')} | "
+                       f"{'passed' if c.passed else 'FAILED'} ({len(c.cases)} cases) | {old.n_aero_states}, "
+                       f"{old.max_error:.3f} |")
+    return "\n".join(out)
+
+
 def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("default", "sized", "margin"),
                   own_basis: bool = False) -> str:
     """The three rod-area sets of ``vla-actuator`` (default, thesis-way, CS-VLA 629 margin): control-loop stiffnesses,
@@ -305,7 +330,8 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
     and GAF table: ≈ 5 min of DLM per new set, then cached).  Allowable freeplay: RMS seat acceleration
     ≤ 0.12 g, one 5 s run at δ0 = 1° with a 2° initial elevator rotation per point (as ``freeplay limits``), at
     Mach 0.7 / 7,500 ft and over the matched grid at the GAF Mach numbers inside the envelope
-    (``altitude_step_ft``) plus that point.
+    (``altitude_step_ft``) plus that point.  The runs integrate each set's gated fit per Mach
+    (:func:`solver.study.gated_rfa`; a set whose gate fails at a Mach is listed as refused, with the check).
     """
     import math
     import time
@@ -314,6 +340,8 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
     from models.vla import DEFAULT_ACTUATOR_AREAS_M2, MARGIN_ACTUATOR_AREAS_M2, SIZED_ACTUATOR_AREAS_M2
     from solver.atmosphere import matched_point_ft
     from solver.limits import FlightPoint, surface_limit
+    from solver.rfa_gate import RfaGateError
+    from solver.study import gated_rfa
     from solver.timedomain import Disturbance
 
     from .actuator_sizing import envelope_min_margin, rotation_frequency_hz, with_rod_areas
@@ -340,6 +368,7 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
            f"elevator allowable over {len(grid)} grid points and M 0.7 / 7,500 ft (critical point, LCO Hz) |",
            "|---|---|---|---|---|---|---|---|"]
     tic = time.perf_counter()
+    fits = []
     for label, areas in sets.items():
         if own_basis and areas != DEFAULT_ACTUATOR_AREAS_M2:
             m = models.build("vla-actuator", actuator_areas=areas)
@@ -351,6 +380,22 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
         first = {s: el[SURFACE_ELEMENTS[s][0]] for s in surf}
         mg, at = envelope_min_margin(m, {}, corners)
         rot = rotation_frequency_hz(m, {}, ["elevator"])
+        # the runs integrate the gated fit of each Mach (run_lco's default); a Mach whose gate fails is refused
+        refused, used = [], []
+        for mach in sorted({p.mach for p in grid + [default_pt]}):
+            try:
+                chk = gated_rfa(m, mach)[1]
+                used.append(f"M {mach:g} {chk.method} {chk.aero_states}")
+            except RfaGateError as exc:
+                refused.append(str(exc).split(". ")[0])
+        fits.append(f"{label}: " + ", ".join(used) + (f" (refused: {len(refused)} Mach)" if refused else ""))
+        if refused:
+            out.append(f"| {label} | " + " / ".join(f"{areas[s] * 1e6:g}" for s in surf) + " | "
+                       + " / ".join(f"{first[s].stiffness:.4g}" for s in surf) + " | "
+                       + " / ".join(f"{first[s].total_stiffness:.4g}" for s in surf) + f" | {rot:.1f} | "
+                       + ("> 1" if mg is None else f"{mg:+.3f} (M {at[0]:g} / {at[1]:g} ft)")
+                       + " | refused: " + "; ".join(refused) + " | refused |")
+            continue
         a_def = surface_limit(m, "elevator", [default_pt], d0, dist)
         if workers > 1:
             from concurrent.futures import ProcessPoolExecutor
@@ -369,6 +414,8 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
                    + ("" if a_def.critical is None else f" ({a_def.critical.frequency_hz:.1f} Hz)") + f" | {deg(a_env)}"
                    + ("" if c is None else f" ({c.point.label}, {c.frequency_hz:.1f} Hz)") + " |")
     out.append("")
+    out.append("Fits integrated (the gated fit per GAF Mach: method, aerodynamic states): " + "; ".join(fits) + ".")
+    out.append("")
     out.append(f"({time.perf_counter() - tic:.0f} s; `python -m models.aero.report --sets`)")
     return "\n".join(out)
 
@@ -382,6 +429,9 @@ def main():
             else ("default", "sized", "margin")
         w = int(sys.argv[sys.argv.index("--workers") + 1]) if "--workers" in sys.argv else 1
         print(actuator_sets(workers=w, which=which, own_basis="--own-basis" in sys.argv))
+        return
+    if "--gated-rfa" in sys.argv:
+        print(gated_fits())
         return
     if "--sized" in sys.argv:
         print(sized())

@@ -36,8 +36,11 @@ def two_airfoils():
 
 
 def test_single_surface_limit_matches_the_single_airfoil():
-    st = run_lco(models.build("airfoil"), P.speed_m_s, disturbance=D)
-    lim = surface_limit(two_airfoils(), "a", [P], freeplay_rad=st.freeplay_rad["flap"], disturbance=D)
+    # fit="roger" on both (ungated, flagged): the same Roger fit of each block keeps the two airfoils exactly
+    # uncoupled and equal to the single one; the gated choices of the two tables differ (a minimum-state fit
+    # of the 6-mode table couples its blocks)
+    st = run_lco(models.build("airfoil"), P.speed_m_s, disturbance=D, fit="roger")
+    lim = surface_limit(two_airfoils(), "a", [P], freeplay_rad=st.freeplay_rad["flap"], disturbance=D, fit="roger")
     assert lim.allowable_rad == pytest.approx(st.allowable_freeplay_rad, rel=1e-6)
     assert lim.critical.point == P
 
@@ -53,14 +56,16 @@ def test_limit_is_the_minimum_over_points_and_runs_on_an_executor():
 def test_combined_uncoupled_surfaces():
     m = two_airfoils()
     D = Disturbance("modal", 0.01, mode=(0, 3))            # both plunges
-    la = surface_limit(m, "a", [P], disturbance=D).allowable_rad
-    lb = surface_limit(m, "b", [P], disturbance=D).allowable_rad
+    # fit="roger" (ungated, flagged): exactly uncoupled blocks (see test_single_surface_limit_matches_the_single_airfoil)
+    rog = {"fit": "roger"}
+    la = surface_limit(m, "a", [P], disturbance=D, **rog).allowable_rad
+    lb = surface_limit(m, "b", [P], disturbance=D, **rog).allowable_rad
     assert la == pytest.approx(lb, rel=1e-9)
-    uni = combined_limit(m, {"a": la, "b": lb}, P, method="uniform", disturbance=D)
+    uni = combined_limit(m, {"a": la, "b": lb}, P, method="uniform", disturbance=D, **rog)
     # uncoupled: the resultant of two equal accelerations is √2 times one
     assert uni.freeplay_rad["a"] / la == pytest.approx(1 / np.sqrt(2), rel=2e-2)
     assert uni.acceleration_rms_g == pytest.approx(0.12, rel=2e-2)
-    fixed = combined_limit(m, {"a": la, "b": lb}, P, method="fixed-tightest", disturbance=D)
+    fixed = combined_limit(m, {"a": la, "b": lb}, P, method="fixed-tightest", disturbance=D, **rog)
     tight, other = ("a", "b") if la <= lb else ("b", "a")     # equal to rounding: either may be the tightest
     # the tightest alone already meets 0.12 g on the resultant, so the other can have (almost) no freeplay
     assert fixed.freeplay_rad[tight] == pytest.approx(min(la, lb)) and fixed.freeplay_rad[other] < 0.05 * lb

@@ -33,11 +33,15 @@ def test_a_group_shares_its_freeplay():
 
 def test_hinge_disturbance_goes_to_the_groups_element():
     m = two_airfoils()
+    # fit="roger" (ungated, flagged): the test needs the two airfoils exactly uncoupled in the state space, which
+    # only the Roger form keeps (the gated choice is a minimum-state fit, whose shared lag states couple the
+    # blocks at the fit-error level, so "b"'s disturbance leaks into "a")
+    rog = {"fit": "roger"}
     # a hinge rotation of "b" only: surface "a" alone sees no disturbance and decays (no LCO, no limit) ...
-    lim = surface_limits(m, {"a": ("a",)}, [P], disturbance=Disturbance("hinge", 0.05, element="b"))
+    lim = surface_limits(m, {"a": ("a",)}, [P], disturbance=Disturbance("hinge", 0.05, element="b"), **rog)
     assert lim["a"].allowable_rad is None
     # ... while a hinge disturbance without an element acts on each group's own element
-    lim = surface_limits(m, {"a": ("a",), "b": ("b",)}, [P], disturbance=Disturbance("hinge", 0.05))
+    lim = surface_limits(m, {"a": ("a",), "b": ("b",)}, [P], disturbance=Disturbance("hinge", 0.05), **rog)
     assert lim["a"].allowable_rad == pytest.approx(lim["b"].allowable_rad, rel=1e-9)
 
 

@@ -135,6 +135,21 @@ def test_gate_catches_a_poor_fit(airfoil):
     assert acc.accepted and not acc.passed and r.n_lags == 2
 
 
+def test_an_unstable_root_above_the_band_fails_the_gate(airfoil):
+    """p-k is compared in the band only, but the time domain integrates every root: a state-space root that is
+    unstable above the band (here the airfoil's own flutter, ≈ 6 Hz, with the band cut to 3 Hz) fails the case
+    (as on vla-actuator Mach 0.7, whose flutter-band Roger fit had a 2 kHz root at +55 1/s)."""
+    fit = prepare_rfa(airfoil)
+    full = gate_fit(airfoil, fit)
+    assert full.passed and all(c.out_of_band is None for c in full.cases)
+    nominal = gate_fit(airfoil, fit, max_frequency_hz=3.0, element_ratios=()).cases[0]
+    assert nominal.pk_speed_m_s is None and nominal.ss_speed_m_s is None        # nothing unstable in the band
+    assert not nominal.passed and nominal.out_of_band is not None
+    v, f = nominal.out_of_band
+    assert f > 3.0 and v == pytest.approx(full.cases[0].pk_speed_m_s, rel=0.05)   # the flutter, first grid speed
+    assert "above the 3 Hz band" in nominal.failure and "diverge" in nominal.failure
+
+
 def test_auto_fit_chooses_the_fewest_states_that_pass(airfoil):
     bad = _delayed_table(airfoil)
     fit, chk = select_fit(bad, 0.0)
