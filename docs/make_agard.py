@@ -16,7 +16,8 @@ from scipy.linalg import eigh  # noqa: E402
 
 import models  # noqa: E402
 from freeplay_app.validation_agard import (B_S, MASS_FROM_MU_KG, OMEGA_ALPHA, SLUG_FT3,  # noqa: E402
-                                           UPDATED_GATED_MACH, ZONA6_FSI, agard_flutter_point, frustum_volume_m3)
+                                           UPDATED_GATED_MACH, ZONA6_FSI, ZONA6_SOURCE, agard_flutter_point,
+                                           frustum_volume_m3)
 from models.agard import (EXPERIMENT, LCO_DEFAULT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS,  # noqa: E402
                           THESIS_FREE_HZ, THESIS_NOMINAL_HZ, build_structure, fictitious_mass_check)
 from models.agard.aero import AGARD_K, MAX_ASPECT, N_CHORD, agard_gaf_table, agard_grid  # noqa: E402
@@ -208,7 +209,7 @@ def updated_section(pts, upd_pts):
            "Flutter at the experiment's density (FSI with the experiment's ω_α and μ, as the rows above); pass "
            "criterion 5 % of the experiment at",
            f"Mach {' and '.join(f'{m:g}' for m in UPDATED_GATED_MACH)}, the transonic rows informative; ZONA6 "
-           "(linear panel method, facts §2) beside it:", "",
+           "(ZAERO Applications Manual, ZONA Technology; with the FE modes) beside it:", "",
            "| Mach | FSI updated | vs experiment | vs ZONA6 | ω_f/ω_α | FSI published constants | vs experiment "
            "| vs ZONA6 | FSI exp | FSI ZONA6 | exp ω_f/ω_α |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -387,9 +388,9 @@ def main():
                    f"{d['experiment_speed_m_s']:.1f} | {d['fsi']:.4f} | {d['experiment_fsi']:.4f} | "
                    f"{100 * (d['fsi'] - d['experiment_fsi']) / d['experiment_fsi']:+.1f} % | {zona6_cell(d)} | "
                    f"{d['frequency_ratio']:.3f} | {d['experiment_frequency_ratio']:.3f} |")
-    out += ["", "ZONA6 (the linear panel method of ZAERO, facts §2; ZAERO Applications Manual, AGARD 445.6 case) "
-            "gives FSI " + " and ".join(f"{z} at Mach {mm:g} ({100 * (z / EXPERIMENT[mm][3] - 1):+.1f} % from the "
-                                         "experiment)" for mm, z in ZONA6.items()) + ":",
+    out += ["", f"{ZONA6_SOURCE}, a linear panel method: "
+            + " and ".join(f"{100 * (z / EXPERIMENT[mm][3] - 1):+.1f} % from the experiment at Mach {mm:g}"
+                           for mm, z in ZONA6.items()) + ";",
             "a linear panel method on the FE model (the published density with the FE torsion frequency, see below) "
             "is within 5 % there."]
     # diagnostics: same shapes, changed frequencies / mass; and the Kirchhoff plate's own GAFs
@@ -469,7 +470,7 @@ def main():
             "  So our 4 % torsion-frequency excess is the 8 % mass deficit of the published density, which by",
             "  itself does not move the flutter speed (the mass row): it is not an error of our stiffness and",
             "  not the cause of the FSI excess. Models with the published density *and* the measured torsion",
-            "  frequency — the usual FE model and, we assume, the one ZONA6 was run on — are 8-10 % soft in",
+            "  frequency — the usual FE model, the one ZONA6 was run on (ZAERO's AGARD example) — are 8-10 % soft in",
             "  torsion, which lowers their flutter speed by about 4 % (the what-if row);",
             "* the doublet-lattice discretization: the 14-strip lattice used before issue 7 was 1.7 % low;",
             "  about +1 % is still to come from full spanwise convergence;",

@@ -32,7 +32,9 @@ OMEGA_ALPHA = 239.3          # first torsion [rad/s] of the FSI definition: the 
 MASS_FROM_MU_KG = 1.866
 #: Flutter speed index of the linear panel method ZONA6 (facts §2), Mach → FSI; no value at Mach 0.499 and 0.954
 ZONA6_FSI = {0.678: 0.4259, 0.901: 0.3689}
-ZONA6_SOURCE = "ZONA6 linear panel method, ZAERO Applications Manual (ZONA Technology), AGARD 445.6 weakened wing"
+#: the citation of the ZONA6 reference (the project's reference facts §2)
+ZONA6_SOURCE = ("ZONA6 (ZAERO Applications Manual, ZONA Technology), FSI 0.4259 at Mach 0.678 and 0.3689 at 0.901, "
+                "with the FE modes (ZAERO's AGARD example, 20 x 11 boxes)")
 #: Mach numbers where the updated structure's rows are gated (5 % of the experiment); the transonic ones inform
 UPDATED_GATED_MACH = (0.499, 0.678)
 
@@ -110,8 +112,8 @@ def _agard_fsi():
 
 def _zona6_note(d: dict) -> str:
     z = d["zona6_fsi"]
-    return "" if z is None else (f"; ZONA6 (ZAERO Applications Manual, ZONA Technology) {z:g}, ours "
-                                 f"{d['difference_from_zona6_percent']:+.1f} % from it")
+    return "" if z is None else (f"; {ZONA6_SOURCE}: ours {d['difference_from_zona6_percent']:+.1f} % from "
+                                 f"its {z:g}")
 
 
 @row("agard-fsi-updated-0.499", "agard-fsi-updated-0.678", "agard-fsi-updated-0.901", "agard-fsi-updated-0.954")

@@ -48,6 +48,8 @@ def test_agard_fsi_rows_carry_zona6_and_the_updated_structure_passes():
             assert d["zona6_fsi"] == z
             assert d["difference_from_zona6_percent"] == pytest.approx(100 * (rows[name].value / z - 1))
             assert "ZONA6" in rows[name].source
+            assert ("ZONA6 (ZAERO Applications Manual, ZONA Technology), FSI 0.4259 at Mach 0.678 and 0.3689 at "
+                    "0.901, with the FE modes (ZAERO's AGARD example, 20 x 11 boxes)") in rows[name].source
     assert rows["agard-fsi-updated-0.499"].details["zona6_fsi"] is None
     assert rows["agard-fsi-0.954"].details["difference_from_zona6_percent"] is None
     for mach in UPDATED_GATED_MACH:
