@@ -16,10 +16,13 @@ equivalent stiffnesses an LCO passes through, :data:`GATE_ELEMENT_RATIOS`):
 * no instability of the state space where p-k is stable (a grid speed where
   the state space is unstable, p-k is not and no p-k crossing is within
   ``tolerance``) up to the top of the range;
-* no unstable state-space root above the band at any grid speed (damping
-  g = 2 Re λ/|λ| > :data:`G_NOISE`): p-k is not compared there, but the time
-  domain integrates every root and would diverge (a flutter-band-weighted
-  Roger fit of vla-actuator at Mach 0.7 had a 2 kHz root at +55 1/s).
+* no unstable state-space root above the band (damping g = 2 Re λ/|λ| >
+  :data:`G_NOISE`) that p-k does not have: p-k's roots there are carried, not
+  compared in detail, so an unstable p-k branch above the band within
+  :data:`OUT_OF_BAND_TOLERANCE` (10 %) in frequency and speed explains it; the
+  time domain integrates every root and would diverge (a flutter-band-weighted
+  Roger fit of vla-actuator at Mach 0.7 had a 2 kHz root at +55 1/s that p-k
+  does not have).
 
 A p-k onset that no grid speed shows unstable (onset and return to stable
 between two grid speeds) is confirmed by p-k on :data:`N_REFINE` speeds over
@@ -60,6 +63,9 @@ G_NOISE = 1e-8              #: |g| at or below this counts as neutral (solver.pk
 N_SPEEDS = 60
 FREQUENCY_FLOOR_HZ = 1e-3   #: frequencies below this compare absolutely (a divergence is a 0 Hz root)
 N_REFINE = 41               #: speeds of the refined p-k that confirms an onset no grid speed shows unstable
+#: relative frequency and speed within which an unstable p-k branch above the band explains an unstable
+#: state-space root there (those roots are carried, not compared to GATE_TOLERANCE)
+OUT_OF_BAND_TOLERANCE = 0.1
 
 
 GATE_SPEED_MARGIN = 1.2      #: envelope models: checked up to this × the fastest matched speed a table serves
@@ -138,6 +144,9 @@ class PkReference:
     unstable: np.ndarray                  #: (nv,) bool, an in-band branch with g > 0 at each grid speed
     crossing_speeds_m_s: np.ndarray       #: every in-band damping crossing (onset or not), unconfirmed ones aside
     unconfirmed_m_s: list = field(default_factory=list)   #: onsets a refined p-k did not reproduce (dropped)
+    #: (n_branches, nv) frequency [Hz] of each branch above the band where it has g > 0, NaN elsewhere (carried by
+    #: p-k, not compared in detail)
+    unstable_out_of_band_hz: np.ndarray | None = None
 
 
 @dataclass
@@ -156,7 +165,7 @@ class GateCase:
     passed: bool
     failure: str | None = None
     pk_unconfirmed_m_s: list = field(default_factory=list)   #: p-k onsets dropped by the refinement
-    #: [speed m/s, frequency Hz] of the first unstable state-space root above the band (None: none)
+    #: [speed m/s, frequency Hz] of the first unstable state-space root above the band where p-k is stable there
     out_of_band: list | None = None
 
     def summary(self) -> dict:
@@ -353,7 +362,8 @@ def pk_reference(model: ModalModel, mach: float, density: float, speeds, ratios,
         j = int(np.argmax(np.where(band[:, 0], pk.damping_g[:, 0], -np.inf)))
         vf, ff = float(speeds[0]), float(pk.frequency_hz[j, 0])
     ref = PkReference(speeds_m_s=speeds, flutter_speed_m_s=vf, flutter_frequency_hz=ff, unstable=unstable,
-                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]), unconfirmed_m_s=dropped)
+                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]), unconfirmed_m_s=dropped,
+                      unstable_out_of_band_hz=np.where((pk.damping_g > G_NOISE) & ~band, pk.frequency_hz, np.nan))
     if len(_PK_CACHE) > 512:
         _PK_CACHE.clear()
     _PK_CACHE[key] = ref
@@ -362,8 +372,8 @@ def pk_reference(model: ModalModel, mach: float, density: float, speeds, ratios,
 
 def _growth(model, fit, density, v, ratios, fmax, out_of_band: bool = False):
     """Largest real part [1/s] of the in-band eigenvalues of the state matrix and its frequency [Hz]; with
-    ``out_of_band`` also the (real part, frequency) of the least stable root above the band whose damping
-    g = 2 Re/|λ| exceeds :data:`G_NOISE` (``None`` when every out-of-band root is stable)."""
+    ``out_of_band`` also the frequencies [Hz] of the roots above the band whose damping g = 2 Re/|λ| exceeds
+    :data:`G_NOISE` (an array, empty when every out-of-band root is stable)."""
     lam = np.linalg.eigvals(assemble_state_space(model, fit, density, v).matrix(ratios))
     inband = np.abs(lam.imag) / (2 * np.pi) <= fmax
     lin = lam[inband]
@@ -372,20 +382,17 @@ def _growth(model, fit, density, v, ratios, fmax, out_of_band: bool = False):
     if not out_of_band:
         return res
     lo = lam[~inband]
-    lo = lo[2 * lo.real > G_NOISE * np.abs(lo)]
-    if not lo.size:
-        return res, None
-    j = int(np.argmax(lo.real))
-    return res, (float(lo[j].real), float(abs(lo[j].imag) / (2 * np.pi)))
+    lo = lo[(2 * lo.real > G_NOISE * np.abs(lo)) & (lo.imag >= 0)]
+    return res, np.abs(lo.imag) / (2 * np.pi)
 
 
 def _statespace_scan(model, fit, density, speeds, ratios, fmax):
-    """(unstable (nv,) bool, first onset (speed, frequency) or None, first out-of-band instability (speed,
-    frequency) or None) of the state space: the time domain integrates every root, the band only limits
-    what is compared with p-k."""
+    """(unstable (nv,) bool, first onset (speed, frequency) or None, per grid speed the frequencies [Hz] of the
+    unstable roots above the band) of the state space: the time domain integrates every root, the band only
+    limits what is compared in detail with p-k."""
     both = [_growth(model, fit, density, v, ratios, fmax, out_of_band=True) for v in speeds]
     gr = np.array([b[0] for b in both])
-    oob = next(((float(v), b[1][1]) for v, b in zip(speeds, both) if b[1] is not None), None)
+    oob = [b[1] for b in both]
     unstable = gr[:, 0] > 0
     return (*_first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable), oob)
 
@@ -440,15 +447,29 @@ def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, o
         at = f" (first state-space onset {vs:.4g} m/s, {fs:.4g} Hz)" if vs is not None and vs <= spurious else ""
         failures.append(f"the state space is unstable at {spurious:.4g} m/s{at} where p-k is stable "
                         f"(spurious instability below the top of the range, {speeds[-1]:.4g} m/s)")
-    if oob is not None:
-        failures.append(f"the state space has an unstable root at {oob[1]:.4g} Hz from {oob[0]:.4g} m/s, above the "
-                        f"{fmax:.4g} Hz band p-k is compared in (the time domain integrates every root: it would "
-                        f"diverge)")
+    # an unstable root above the band that p-k does not have: p-k's roots there are carried, not compared in
+    # detail, so an out-of-band instability of p-k within OUT_OF_BAND_TOLERANCE in frequency and speed explains it;
+    # one p-k does not have makes every time history diverge
+    first_oob = None
+    pk_hz = ref.unstable_out_of_band_hz
+    for i, freqs in enumerate(oob or []):
+        for f in freqs:
+            win = np.abs(speeds / speeds[i] - 1.0) <= OUT_OF_BAND_TOLERANCE
+            cand = pk_hz[:, win] if pk_hz is not None else np.empty(0)
+            if not np.any(np.abs(cand[np.isfinite(cand)] - f) <= OUT_OF_BAND_TOLERANCE * f):
+                first_oob = [float(speeds[i]), float(f)]
+                break
+        if first_oob is not None:
+            break
+    if first_oob is not None:
+        failures.append(f"the state space has an unstable root at {first_oob[1]:.4g} Hz at {first_oob[0]:.4g} m/s, "
+                        f"above the {fmax:.4g} Hz band, which p-k does not have there (the time domain integrates "
+                        f"every root: it would diverge)")
     return GateCase(name=name, stiffness_ratios=[float(r) for r in ratios], pk_speed_m_s=vp, pk_frequency_hz=fp,
                     ss_speed_m_s=vs, ss_frequency_hz=fs, d_speed=dv, d_frequency=df, spurious_speed_m_s=spurious,
                     passed=not failures, failure="; ".join(failures) or None,
                     pk_unconfirmed_m_s=list(ref.unconfirmed_m_s),
-                    out_of_band=None if oob is None else [float(oob[0]), float(oob[1])])
+                    out_of_band=first_oob)
 
 
 def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, density: float | None = None,

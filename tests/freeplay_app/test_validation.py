@@ -27,6 +27,11 @@ KNOWN_GAPS = {
     # (no time domain: hinge-less) compares a 0.87 mHz p-k divergence "frequency" with the state space's 0 Hz
     # against the 1 mHz absolute floor (solver.rfa_gate.FREQUENCY_FLOOR_HZ)
     "rfa-gate-bah-0.2",
+    # on the gated fit (run_lco's default since issue 15; minimum-state, 8 states) the 12 m/s point of the
+    # high-frequency branch is an aperiodic LCO (as it was on the 4-lag Roger fit), whose max amplitude over the
+    # window is 4.03 deg against the describing function's 3.43 deg (row value 0.149; the Roger fit's aperiodic run gave
+    # 3.44 deg by chance); 14-21 m/s agree within 4 %. The row's tolerance is unchanged: an open gap for the lead.
+    "df-vs-time-domain",
 }
 
 

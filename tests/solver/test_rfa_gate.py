@@ -136,18 +136,27 @@ def test_gate_catches_a_poor_fit(airfoil):
 
 
 def test_an_unstable_root_above_the_band_fails_the_gate(airfoil):
-    """p-k is compared in the band only, but the time domain integrates every root: a state-space root that is
-    unstable above the band (here the airfoil's own flutter, ≈ 6 Hz, with the band cut to 3 Hz) fails the case
-    (as on vla-actuator Mach 0.7, whose flutter-band Roger fit had a 2 kHz root at +55 1/s)."""
+    """p-k is compared in detail in the band only, but the time domain integrates every root: a state-space root
+    unstable above the band that p-k does not have there fails the case (as on vla-actuator Mach 0.7, whose
+    flutter-band Roger fit had a 2 kHz root at +55 1/s).  Here the band is cut to 3 Hz, so the airfoil's own
+    flutter (≈ 6 Hz) is above it: with the real p-k (the same flutter above the band) the case passes; with a
+    p-k whose branches above the band are all damped it fails."""
     fit = prepare_rfa(airfoil)
     full = gate_fit(airfoil, fit)
     assert full.passed and all(c.out_of_band is None for c in full.cases)
-    nominal = gate_fit(airfoil, fit, max_frequency_hz=3.0, element_ratios=()).cases[0]
-    assert nominal.pk_speed_m_s is None and nominal.ss_speed_m_s is None        # nothing unstable in the band
+    same = gate_fit(airfoil, fit, max_frequency_hz=3.0, element_ratios=()).cases[0]
+    assert same.pk_speed_m_s is None and same.ss_speed_m_s is None           # nothing unstable in the band
+    assert same.passed and same.out_of_band is None
+
+    def damped_above_3_hz(model, density, speeds, **kw):
+        r = pk_flutter(model, density, speeds, **kw)
+        g = np.where(r.frequency_hz > 3.0, -np.abs(r.damping_g) - 1e-3, r.damping_g)
+        return dataclasses.replace(r, damping_g=g)
+    nominal = gate_fit(airfoil, fit, max_frequency_hz=3.0, element_ratios=(), pk_solver=damped_above_3_hz).cases[0]
     assert not nominal.passed and nominal.out_of_band is not None
     v, f = nominal.out_of_band
     assert f > 3.0 and v == pytest.approx(full.cases[0].pk_speed_m_s, rel=0.05)   # the flutter, first grid speed
-    assert "above the 3 Hz band" in nominal.failure and "diverge" in nominal.failure
+    assert "above the 3 Hz band, which p-k does not have there" in nominal.failure and "diverge" in nominal.failure
 
 
 def test_auto_fit_chooses_the_fewest_states_that_pass(airfoil):
