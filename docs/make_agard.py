@@ -534,6 +534,7 @@ def main():
             "describing-function column still uses that Roger fit's state space "
             "(`solver.study.describing_function_curve`).", "",
             "| Mach | ρ (kg/m³) | nominal root (×1) | free root (×0) |", "|---|---|---|---|"]
+    iv678 = (unstable_intervals(m, rfas[0.678], 0.15, 1.0), unstable_intervals(m, rfas[0.678], 0.15, 0.0))
     for c in THESIS_CONDITIONS:
         rfa = rfas[c["mach"]]
         out.append(f"| {c['mach']} | {c['density_kg_m3']} | {fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 1.0))} | "
@@ -562,8 +563,10 @@ def main():
                    f"{fmt_intervals(unstable_intervals(ml, rl, 0.15, 0.0))} | {fmt_windows(wl)} |")
     out += ["", "(Each lattice's own gated fit at Mach 0.678: " + "; ".join(lattice_fits) + "; the converged "
             "lattice's as above.)"]
+    nom, free = iv678
     out += ["", "Until issue 7 the study was made on 14 strips (the first row); its 19-21 Hz LCO of small amplitude at",
-            "250-270 m/s is gone on the converged lattice, where 250-267 m/s is inside the nominal-root flutter.", ""]
+            f"250-270 m/s is gone on the converged lattice, where {free[0][0]:.0f}-{nom[0][1]:.0f} m/s is inside the "
+            "nominal-root flutter.", ""]
     # where the LCO lives: the linear criterion over density
     dens = (0.1, 0.13, 0.14, 0.15, 0.175, 0.2, 0.23, 0.25, 0.3)
     out += ["**Where the LCO lives.** Speeds (1 m/s grid, 100-450 m/s) where the free root flutters and the nominal",
@@ -642,10 +645,11 @@ def main():
             "its divergence bound).", "",
             "Our model has a root-freeplay LCO only at higher densities than the thesis's (the density table): at",
             "M 0.678 from about ρ 0.14 kg/m³, in a window that is a few m/s wide at the thesis's ρ 0.15",
-            "(between the end of the nominal-root 36.9 Hz instability and the start of a 93 Hz one) and widens and",
+            f"(between the end of the nominal-root {nom[0][2]:.1f} Hz instability at {nom[0][1]:.1f} m/s and the start "
+            f"of a {nom[1][2]:.1f} Hz one at {nom[1][0]:.1f} m/s) and widens and",
             "moves to lower speeds as the density rises (it contains the thesis's 231.3 m/s at ρ 0.2); at M 0.954",
             "only from about ρ 0.23 kg/m³, six times the thesis's density. Inside the window the free",
-            "root flutters (18.9 Hz) but the LCO is not at that frequency: it is a 35 Hz oscillation of the",
+            f"root flutters ({free[0][2]:.1f} Hz) but the LCO is not at that frequency: it is a 35 Hz oscillation of the",
             "nominal-root pitch-torsion mode, with the gap making the root just soft enough on average for that",
             f"only-just-stable mode to be neutrally stable. Its amplitude is large ({min(lco_amp):.0f}-{max(lco_amp):.0f}° in the table, "
             f"{min(lco_amp) / 0.5:.0f}-{max(lco_amp) / 0.5:.0f} times",

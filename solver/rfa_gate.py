@@ -22,7 +22,11 @@ equivalent stiffnesses an LCO passes through, :data:`GATE_ELEMENT_RATIOS`):
   :data:`OUT_OF_BAND_TOLERANCE` (10 %) in frequency and speed explains it; the
   time domain integrates every root and would diverge (a flutter-band-weighted
   Roger fit of vla-actuator at Mach 0.7 had a 2 kHz root at +55 1/s that p-k
-  does not have).
+  does not have).  For a model with an envelope this is checked at the speeds
+  the table serves (:func:`served_speed_range`: the matched points of the
+  flight Mach numbers nearest to it, ÷ and × :data:`GATE_SPEED_MARGIN`), where
+  its time histories are run; below them (e.g. 20-130 m/s on the Mach 0.7
+  table, 140-260 Hz roots of every Roger fit) no time history is run.
 
 A p-k onset that no grid speed shows unstable (onset and return to stable
 between two grid speeds) is confirmed by p-k on :data:`N_REFINE` speeds over
@@ -51,8 +55,8 @@ from .rfa import RationalAero, default_lag_roots, fit_roger
 from .statespace import assemble_state_space, check_flight_condition
 
 __all__ = ["GATE_TOLERANCE", "GATE_ELEMENT_RATIOS", "GateCase", "MachCheck", "RfaCheck", "RfaGateError", "PkReference",
-           "gate_speeds", "gate_cases", "pk_reference", "gate_fit", "fit_description", "fit_fingerprint",
-           "model_fingerprint"]
+           "gate_speeds", "served_speed_range", "gate_cases", "pk_reference", "gate_fit", "fit_description",
+           "fit_fingerprint", "model_fingerprint", "OUT_OF_BAND_TOLERANCE"]
 
 GATE_TOLERANCE = 0.02       #: relative tolerance on flutter speed and frequency
 #: stiffness ratios of each element checked besides nominal: free (the Kholodar criterion) and two of the
@@ -92,6 +96,25 @@ def gate_speeds(model: ModalModel, n: int = N_SPEEDS, mach: float | None = None)
             v_top, _ = matched_point(served[1], float(ft_to_m(alt_ft)))
             hi = GATE_SPEED_MARGIN * v_top
     return np.linspace(max(lo, 0.02 * hi), hi, n)
+
+
+def served_speed_range(model: ModalModel, mach: float) -> tuple[float, float] | None:
+    """(lowest / :data:`GATE_SPEED_MARGIN`, highest × :data:`GATE_SPEED_MARGIN`) matched speed [m/s] of the
+    envelope points whose nearest tabulated Mach is ``mach``: the speeds at which time histories on this table
+    are run (lowest: the lowest served flight Mach at the envelope's top altitude, the smallest speed of sound;
+    highest as :func:`gate_speeds`).  ``None`` for a model without an envelope or a table no point uses."""
+    env = model.meta.get("envelope")
+    if not isinstance(env, dict):
+        return None
+    served = _served_machs(model, float(mach), env)
+    if served is None:
+        return None
+    from .atmosphere import ft_to_m, matched_point
+    alts = [float(x[1]) for x in env["boundary"]] if env.get("boundary") else \
+        [float(x) for x in (env.get("altitude_ft") or [0.0])]
+    v_lo, _ = matched_point(served[0], float(ft_to_m(max(alts))))
+    v_hi, _ = matched_point(served[1], float(ft_to_m(min(alts))))
+    return v_lo / GATE_SPEED_MARGIN, v_hi * GATE_SPEED_MARGIN
 
 
 def _served_machs(model: ModalModel, mach: float, env: dict) -> tuple[float, float] | None:
@@ -414,7 +437,8 @@ def _first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable):
     return unstable, None
 
 
-def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, oob=None, fmax=np.inf) -> GateCase:
+def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, oob=None, fmax=np.inf,
+           oob_range=None) -> GateCase:
     vs, fs = ss_onset if ss_onset is not None else (None, None)
     vp, fp = ref.flutter_speed_m_s, ref.flutter_frequency_hz
     dv = df = None
@@ -453,6 +477,8 @@ def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, o
     first_oob = None
     pk_hz = ref.unstable_out_of_band_hz
     for i, freqs in enumerate(oob or []):
+        if oob_range is not None and not oob_range[0] <= speeds[i] <= oob_range[1]:
+            continue
         for f in freqs:
             win = np.abs(speeds / speeds[i] - 1.0) <= OUT_OF_BAND_TOLERANCE
             cand = pk_hz[:, win] if pk_hz is not None else np.empty(0)
@@ -507,11 +533,12 @@ def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, de
     if not 0 < tolerance < 1:
         raise ValueError(f"tolerance must be in (0, 1), got {tolerance}")
     fmax = _band(model, max_frequency_hz)
+    served = served_speed_range(model, mach)       # out-of-band roots: judged where time histories are run
     cases = []
     for name, ratios in gate_cases(model, element_ratios):
         ref = pk_reference(model, mach, density, speeds, ratios, fmax, extrapolation, pk_solver)
         unstable, onset, oob = _statespace_scan(model, fit, density, speeds, ratios, fmax)
-        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance, oob, fmax))
+        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance, oob, fmax, served))
         if stop_at_first_failure and not cases[-1].passed:
             break
     desc = fit_description(fit)
