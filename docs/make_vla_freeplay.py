@@ -64,6 +64,20 @@ def fnum(v, fmt="{:.3f}", none="—"):
     return none if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
 
 
+# ------------------------------------------------------------------ the RFA gate per Mach
+def refused_machs(name, machs) -> dict:
+    """{GAF Mach: the gate's one-line refusal} of the Mach numbers whose time-domain fit fails the RFA gate on
+    ``name`` (its time histories are refused there, as by ``freeplay lco``; nothing is run at those points)."""
+    from solver.rfa_gate import RfaGateError
+    out = {}
+    for mach in sorted(set(machs)):
+        try:
+            gated_rfa(models.build_cached(name), mach)
+        except RfaGateError as exc:
+            out[mach] = str(exc)
+    return out
+
+
 # ------------------------------------------------------------------ zero-stiffness stability maps
 def stability_maps(name, points) -> dict:
     """Per surface (and ``"all"`` = nominal): growth rate of the state space with FS = 0 on the surface.
@@ -240,10 +254,11 @@ def main(argv=None) -> int:
         print(f"{label}: {timing[label]:.1f} s", flush=True)
 
     grid = envelope_grid_points(models.build_cached("vla-bush"), a.altitude_step_ft)
+    refused = {name: refused_machs(name, [p.mach for p in grid]) for name in MODELS}
     t0 = time.perf_counter()
     maps = {}
     for name in MODELS:
-        for s, mp in stability_maps(name, grid).items():
+        for s, mp in stability_maps(name, [p for p in grid if p.mach not in refused[name]]).items():
             maps[(name, s)] = mp
     plot_maps(maps, IMG / "vla_flutter_maps.png")
     tick("zero-stiffness stability maps", t0)
@@ -278,7 +293,10 @@ def main(argv=None) -> int:
         note = "the bush's critical points and M 0.5, 13,075 ft, without the combined case (`--quick`): " + \
             "; ".join(p.label for p in apts)
     else:
-        apts, note = grid, f"the same {len(grid)} grid points"
+        apts = [p for p in grid if p.mach not in refused["vla-actuator"]]
+        note = (f"the same {len(grid)} grid points" if len(apts) == len(grid) else
+                f"the {len(apts)} of the same {len(grid)} grid points whose GAF Mach passes the RFA gate (GAF Mach "
+                + ", ".join(f"{mc:g}" for mc in refused["vla-actuator"]) + " refused, see Aerodynamics above)")
     t0 = time.perf_counter()
     m = models.build_cached("vla-actuator")
     tables["vla-actuator"] = limits_table(m, table_surfaces(m), apts, math.radians(LIMIT_RUN_DEG),
@@ -292,6 +310,11 @@ def main(argv=None) -> int:
     # the elevator study point: its critical point on the bush (else the M 0.5 / 13,075 ft corner)
     el_row = {r["surface"]: r for r in tables["vla-bush"]["surfaces"]}["elevator"]
     study_pt = _point(el_row) if el_row["allowable_freeplay_deg"] is not None else matched(*IDENTITY_POINT)
+    study_note = "the bush elevator's critical point"
+    if any(study_pt.mach in refused[name] for name in MODELS):
+        study_note = (f"the bush elevator's critical point {study_pt.label} is refused for the actuator (RFA gate at "
+                      f"Mach {study_pt.mach:g}), so both run at the envelope corner")
+        study_pt = matched(*IDENTITY_POINT)
 
     t0 = time.perf_counter()
     runs = {name: history_run(name, "elevator", study_pt) for name in MODELS}
@@ -300,8 +323,9 @@ def main(argv=None) -> int:
 
     t0 = time.perf_counter()
     df = {"vla-bush": df_vs_time_domain("vla-bush", "elevator", DF_POINTS, math.radians(HISTORY_DEG)),
-          "vla-actuator": df_vs_time_domain("vla-actuator", "elevator", DF_POINTS[3:4] if a.quick else DF_POINTS[::2],
-                                            math.radians(HISTORY_DEG))}
+          "vla-actuator": df_vs_time_domain("vla-actuator", "elevator",
+                                            [q for q in (DF_POINTS[3:4] if a.quick else DF_POINTS[::2])
+                                             if q[0] not in refused["vla-actuator"]], math.radians(HISTORY_DEG))}
     plot_df(df, IMG / "vla_df_vs_time_domain.png")
     tick("describing function vs time domain", t0)
 
@@ -355,7 +379,8 @@ def main(argv=None) -> int:
     tick("initial conditions and modal extremes", t0)
 
     total = time.perf_counter() - t_start
-    md = document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, extremes, timing, total)
+    md = document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, extremes, timing, total,
+                  refused, study_note)
     (DOCS / "vla_freeplay.md").write_text(md)
     print(f"wrote docs/vla_freeplay.md in {total:.0f} s")
     return 0
@@ -445,7 +470,10 @@ def rfa_paragraph(machs=(0.3, 0.5, 0.7, 0.9)) -> str:
         m = models.build_cached(name)
         fits = []
         for mach in machs:
-            _, c = gated_rfa(m, mach)
+            _, c = gated_rfa(m, mach, accept=True)
+            if not c.passed:
+                fits.append(f"Mach {mach:g} no fit passes the gate ({len(c.tried) + 1} tried): refused")
+                continue
             fits.append(f"Mach {mach:g} {c.method} ({c.n_lags} lags, {c.aero_states} aerodynamic states, fit error "
                         f"{c.max_error:.1%}, gate {'passed' if c.passed else 'FAILED'})")
         parts.append(f"{KIND[name]}: " + "; ".join(fits))
@@ -458,7 +486,8 @@ def rfa_paragraph(machs=(0.3, 0.5, 0.7, 0.9)) -> str:
             "from the eigenvalues of that Roger fit's state space (`solver.study.describing_function_curve`).\n")
 
 
-def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, extremes, timing, total):
+def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, extremes, timing, total,
+             refused=None, study_note="the bush elevator's critical point"):
     date = datetime.date.today().isoformat()
     L = []
     add = L.append
@@ -475,6 +504,12 @@ def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, ex
         "a_rms(δ0) (methodology §10). Runs: 5 s, exact piecewise-affine propagator where it applies, the initial "
         "disturbance a hinge rotation of 2 δ0 of the studied surface (the `freeplay` CLI default for aircraft).\n")
     add(rfa_paragraph())
+    for name, bad in (refused or {}).items():
+        for mach, msg in bad.items():
+            add(f"**{KIND[name]}, GAF Mach {mach:g}: refused.** {msg.split('. The time domain')[0]}. No time history "
+                f"of the {KIND[name]} aircraft is run at the grid points of that table (the maps and tables below leave "
+                "them out; `freeplay lco` refuses them the same way, `--accept-rfa` would run them on a state space "
+                "that does not reproduce p-k).\n")
 
     add("## Command line\n")
     add("```bash\n"
@@ -556,7 +591,7 @@ def document(a, maps, tables, study_pt, runs, df, scaling, sc_ref, hinge, ic, ex
     add("")
 
     add("## 3. Time histories and phase portraits (thesis Figs 5.2-5.5)\n")
-    add(f"Elevator, freeplay ±{HISTORY_DEG} deg, at {study_pt.label} (the bush elevator's critical point), bush "
+    add(f"Elevator, freeplay ±{HISTORY_DEG} deg, at {study_pt.label} ({study_note}), bush "
         "(top) and actuator (bottom): hinge rotation, resultant seat acceleration, phase portrait over the "
         "converged window.\n")
     add("![time histories](img/vla_time_histories.png)\n")

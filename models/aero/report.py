@@ -389,29 +389,29 @@ def actuator_sets(altitude_step_ft: float = 3000.0, workers: int = 1, which=("de
             except RfaGateError as exc:
                 refused.append(str(exc).split(". ")[0])
         fits.append(f"{label}: " + ", ".join(used) + (f" (refused: {len(refused)} Mach)" if refused else ""))
-        if refused:
-            out.append(f"| {label} | " + " / ".join(f"{areas[s] * 1e6:g}" for s in surf) + " | "
-                       + " / ".join(f"{first[s].stiffness:.4g}" for s in surf) + " | "
-                       + " / ".join(f"{first[s].total_stiffness:.4g}" for s in surf) + f" | {rot:.1f} | "
-                       + ("> 1" if mg is None else f"{mg:+.3f} (M {at[0]:g} / {at[1]:g} ft)")
-                       + " | refused: " + "; ".join(refused) + " | refused |")
-            continue
-        a_def = surface_limit(m, "elevator", [default_pt], d0, dist)
+        bad = {float(r.split("Mach ")[1].split(":")[0]) for r in refused}      # "RFA gate failed at Mach 0.7: ..."
+        pts = [p for p in grid + [default_pt] if p.mach not in bad]
+        a_def = None if default_pt.mach in bad else surface_limit(m, "elevator", [default_pt], d0, dist)
         if workers > 1:
             from concurrent.futures import ProcessPoolExecutor
             with ProcessPoolExecutor(workers) as ex:       # any executor (this report script only)
-                a_env = surface_limit(m, "elevator", grid + [default_pt], d0, dist, executor=ex)
+                a_env = surface_limit(m, "elevator", pts, d0, dist, executor=ex)
         else:
-            a_env = surface_limit(m, "elevator", grid + [default_pt], d0, dist)
+            a_env = surface_limit(m, "elevator", pts, d0, dist)
 
         def deg(lim):
+            if lim is None:
+                return f"refused (RFA gate, Mach {default_pt.mach:g})"
             return "no LCO" if lim.allowable_rad is None else f"±{math.degrees(lim.allowable_rad):.3f}°"
         c = a_env.critical
+        if bad:
+            label += f" (GAF Mach {', '.join(f'{x:g}' for x in sorted(bad))} refused: {len(pts)} points)"
         out.append(f"| {label} | " + " / ".join(f"{areas[s] * 1e6:g}" for s in surf) + " | "
                    + " / ".join(f"{first[s].stiffness:.4g}" for s in surf) + " | "
                    + " / ".join(f"{first[s].total_stiffness:.4g}" for s in surf) + f" | {rot:.1f} | "
                    + ("> 1" if mg is None else f"{mg:+.3f} (M {at[0]:g} / {at[1]:g} ft)") + f" | {deg(a_def)}"
-                   + ("" if a_def.critical is None else f" ({a_def.critical.frequency_hz:.1f} Hz)") + f" | {deg(a_env)}"
+                   + ("" if a_def is None or a_def.critical is None else f" ({a_def.critical.frequency_hz:.1f} Hz)")
+                   + f" | {deg(a_env)}"
                    + ("" if c is None else f" ({c.point.label}, {c.frequency_hz:.1f} Hz)") + " |")
     out.append("")
     out.append("Fits integrated (the gated fit per GAF Mach: method, aerodynamic states): " + "; ".join(fits) + ".")
