@@ -313,10 +313,15 @@ def gated_fits(names=("vla-bush", "vla-actuator")) -> str:
             def worst(key):
                 v = [getattr(x, key) for x in c.cases if getattr(x, key) is not None]
                 return f"{max(v, key=abs):+.2%}" if v else "—"
-            out.append(f"| {name} | {float(mach):g} | {c.method}, {c.n_lags} lag roots | {c.aero_states} | "
+            fit = f"{c.method}, {c.n_lags} lag roots"
+            gate = f"passed ({len(c.cases)} cases)"
+            if not c.passed:
+                bad = next(x for x in c.cases if not x.passed)
+                fit = f"**none: refused** ({len(c.tried) + 1} fits tried; the least bad: {fit})"
+                gate = f"FAILED ({bad.name}: {bad.failure.split(';')[0]})"
+            out.append(f"| {name} | {float(mach):g} | {fit} | {c.aero_states} | "
                        f"{c.max_error:.3f} / {c.rms_error:.3f} | {worst('d_speed')} / {worst('d_frequency')} | "
-                       f"{'passed' if c.passed else 'FAILED'} ({len(c.cases)} cases) | {old.n_aero_states}, "
-                       f"{old.max_error:.3f} |")
+                       f"{gate} | {old.n_aero_states}, {old.max_error:.3f} |")
     return "\n".join(out)
 
 

@@ -87,8 +87,10 @@ def test_bush_actuator_switch_keeps_the_case():
     s.element_kind = "actuator"
     assert s.model == "vla-actuator" and s.surface == "elevator" and s.freeplay_deg == 0.5
     assert (s.mach, s.altitude_ft) == (APP_DEFAULT["mach"], APP_DEFAULT["altitude_ft"])
-    # the actuator aircraft's Mach 0.7 table passes the gate on the flutter-band Roger fit (issue 15)
-    assert s.lco.model.name == "vla-actuator" and s.lco.rfa_check["passed"] and not s.error
+    # the actuator aircraft's Mach 0.7 table has no RFA that passes the gate against p-k (issue 15: the
+    # flutter-band Roger fit that passed in band had a 2 kHz root unstable from 129 m/s, every run diverged):
+    # no result, the message says why
+    assert s.lco is None and s.error.startswith("time-domain run: RFA gate failed at Mach 0.7")
     s.mach = 0.5
     assert s.lco.model.name == "vla-actuator" and all(e.kind == "actuator" for e in s.lco.model.elements)
     assert s.lco.rfa_check["passed"] and not s.error
@@ -182,9 +184,12 @@ def test_bush_vs_actuator_comparison(air):
     from freeplay_app.compare_view import KindComparison, comparison_rows, modal_rows
     cmp = KindComparison(air)
     assert cmp.family_models() == {"bush": "vla-bush", "actuator": "vla-actuator"}
-    # at the shared fixture's own point (Mach 0.7, 7,500 ft: both kinds' fits pass the gate, issue 15); the
-    # fixture is left as it is for the tests after this one
-    runs = cmp.compute()
+    # at the shared fixture's own point (Mach 0.7, 7,500 ft) the actuator's fit fails the gate (issue 15)
+    with pytest.raises(ValueError, match="RFA gate failed at Mach 0.7"):
+        cmp.compute()
+    # a study of its own at Mach 0.5 (both kinds' fits pass there); the shared fixture is left as it is
+    air = Study(run_sweep=False, **{**APP_DEFAULT, "mach": 0.5})
+    runs = KindComparison(air).compute()
     assert set(runs) == {"bush", "actuator"}
     assert runs["bush"].model.name == "vla-bush" and runs["actuator"].model.name == "vla-actuator"
     np.testing.assert_allclose(runs["bush"].result.hinge, air.lco.result.hinge, rtol=0, atol=1e-12)

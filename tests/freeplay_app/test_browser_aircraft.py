@@ -61,10 +61,12 @@ def test_default_page_is_the_elevator_lco_of_the_aircraft(served_app, browser):
                  "the switch to the actuator model")
         wait_for(page, lambda: "model=vla-actuator" in page.url and "element_kind=actuator" in page.url,
                  "the URL following the switch", timeout_s=60)
-        # the actuator's run (its Mach 0.7 fit passes the RFA gate: issue 15)
-        def ran():
-            return "run time" in card(page) and "elevator ±0.500 deg" in card(page)
-        wait_for(page, ran, "the actuator run")
+        # the actuator's run, or (where its RFA fails the gate against p-k: Mach 0.7, issue 15) the refusal
+        # with no result in the card
+        def ran_or_refused():
+            return (("run time" in card(page) and "elevator ±0.500 deg" in card(page))
+                    or ("RFA gate failed at Mach" in page.content() and "no result yet" in card(page)))
+        wait_for(page, ran_or_refused, "the actuator run (or its RFA refusal)")
         page.screenshot(path=str(BUILD / "app_aircraft_changed.png"), full_page=True)
 
         # the allowable-freeplay view and the comparison exist, not yet computed

@@ -62,18 +62,20 @@ def test_cached_actuator_runs_are_the_uncached_runs_and_the_cache_is_not_written
     m = models.build_cached("vla-actuator")
     fp = {e.name: np.deg2rad(0.5) for e in m.elements}          # all surfaces: the combined search's matrix
     el = "elevator"
-    kw = dict(density_kg_m3=0.9335, mach=0.7)
+    from solver.atmosphere import matched_point_ft
+    v, rho = matched_point_ft(0.5, 7000.0)    # Mach 0.5 (the actuator's Mach 0.7 table fails the RFA gate, issue 15)
+    kw = dict(density_kg_m3=rho, mach=0.5)
     shared.clear()
     with shared.caching(False):
-        ref = _run(m, 230.7, fp, el, **kw)
-    first = _run(m, 230.7, fp, el, **kw)
+        ref = _run(m, v, fp, el, **kw)
+    first = _run(m, v, fp, el, **kw)
     entries = [e[1] for e in shared._CACHE.values()]
     before = [_digest(e) for e in entries]
-    other = _run(m, 230.7, {**fp, "aileron_left": np.deg2rad(0.25), "aileron_right": np.deg2rad(0.25)}, el, **kw)
+    other = _run(m, v, {**fp, "aileron_left": np.deg2rad(0.25), "aileron_right": np.deg2rad(0.25)}, el, **kw)
     assert shared.stats()["hits"] >= 1                          # same matrix, other freeplays: shared
     assert [_digest(e) for e in entries] == before              # a run does not write into a shared set-up
     with shared.caching(False):
-        other_ref = _run(m, 230.7, {**fp, "aileron_left": np.deg2rad(0.25), "aileron_right": np.deg2rad(0.25)},
+        other_ref = _run(m, v, {**fp, "aileron_left": np.deg2rad(0.25), "aileron_right": np.deg2rad(0.25)},
                          el, **kw)
     assert _same(ref, first) and _same(other_ref, other)
 
