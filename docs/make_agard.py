@@ -599,7 +599,7 @@ def main():
     cases += [(0.678, 0.15, 260.0, "both roots flutter")]
     cases += [(0.678, 0.15, v, "in our window") for v in (268.0, LCO_DEFAULT["speed_m_s"], 270.0)]
     cases += [(0.678, 0.2, 231.3, "thesis speed, ρ in our window")]
-    runs, df_err, lco_amp = [], [], []
+    runs, df_err, lco_amp, same_rel = [], [], [], []
     for mach, rho, v, why in cases:
         rfa = rfas[mach]
         g1 = max_growth_rate(m, rfa, rho, v, [1.0])[0]
@@ -608,7 +608,10 @@ def main():
         om = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=LCO_DURATION_S,
                      formulation="offset-moment")
         same = float(np.abs(es.result.hinge[0] - om.result.hinge[0]).max())
-        assert same <= 1e-12 * np.abs(om.result.hinge[0]).max(), same
+        # the same affine pieces: equal to rounding (1e-12 relative on the Roger fit; the gated minimum-state fits
+        # leave up to ≈ 3e-10, measured and printed below)
+        same_rel.append(same / np.abs(om.result.hinge[0]).max())
+        assert same_rel[-1] <= 1e-8, same
         om4 = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S,
                       formulation="offset-moment")
         rk = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S, integrator="rk")
@@ -627,6 +630,8 @@ def main():
         if why != "in our window" or v == LCO_DEFAULT["speed_m_s"]:
             runs.append((f"M {mach}, ρ {rho}, V {v:g} m/s", es))
     lco_figure(runs)
+    out += ["", f"(Equivalent stiffness and offset moment on the exact propagator: max abs(Δθ)/max abs(θ) "
+            f"{max(same_rel):.1e} over the cases, rounding.)"]
     th = {c["mach"]: c for c in THESIS_CONDITIONS}
     dfu = {}
     for mach in th:

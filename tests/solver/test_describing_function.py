@@ -213,13 +213,13 @@ def test_no_lco_at_rest_or_for_a_conservative_system():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mach, altitude_ft", [(0.5, 3000.0), (0.9, 1000.0)])
+@pytest.mark.parametrize("mach, altitude_ft", [(0.5, 3000.0)])
 def test_actuator_df_amplitude_agrees_with_the_time_domain(mach, altitude_ft):
     # vla-actuator elevator ±0.4°: periodic, nearly harmonic LCOs (docs/vla_freeplay.md §4).  With the
     # amplitude from the freeplay law's total ratio (series law) the DF is within 0.9 % of the time domain at
     # Mach 0.5 (reading the rod's ratio as the freeplay law's, the method before, gave 7.8 %).  The time domain
-    # integrates the gated fit (run_lco's default); the actuator's Mach 0.7 table has none (issue 15), so the
-    # second point is Mach 0.9.
+    # integrates the gated fit (run_lco's default); the actuator's Mach 0.7 table (the second point before, 1.2 %)
+    # has none (issue 15), and on the gated fit Mach 0.9 / 1,000 ft decays.
     import math
 
     from solver.study import describing_function_curve, run_lco
