@@ -27,6 +27,9 @@ KNOWN_GAPS = {
     # (no time domain: hinge-less) compares a 0.87 mHz p-k divergence "frequency" with the state space's 0 Hz
     # against the 1 mHz absolute floor (solver.rfa_gate.FREQUENCY_FLOOR_HZ)
     "rfa-gate-bah-0.2",
+    # the actuator's Mach 0.7 table: no fit passes since the gate checks roots above the band too (issue 15: the
+    # flutter-band Roger fit that passed in band had a 2 kHz root unstable from 129 m/s); its runs are refused
+    "rfa-gate-vla-actuator-0.7",
     # on the gated fit (run_lco's default since issue 15; minimum-state, 8 states) the 12 m/s point of the
     # high-frequency branch is an aperiodic LCO (as it was on the 4-lag Roger fit), whose max amplitude over the
     # window is 4.03 deg against the describing function's 3.43 deg (row value 0.149; the Roger fit's aperiodic run gave
