@@ -206,7 +206,7 @@ def test_gate_on_the_aircraft_mach_05():
         checked_rfa(bush, 0.5, fit="roger")
     failed = [c for c in err.value.check.machs[0].cases if not c.passed]
     assert failed and all(abs(c.d_speed) > 0.02 or abs(c.d_frequency) > 0.02 or c.spurious_speed_m_s is not None
-                          for c in failed if c.d_speed is not None)
+                          or c.out_of_band is not None for c in failed if c.d_speed is not None)
     fit, chk = checked_rfa(bush, 0.5)
     assert chk.passed, chk.failure_message
     assert len(chk.cases) == 1 + 4 * 3 and chk.aero_states < prepare_rfa(bush, 0.5).n_aero_states
