@@ -174,11 +174,11 @@ def test_one_lattice_for_both_variants_and_the_default_point_is_in_the_lco_windo
     from models.agard import LCO_DEFAULT, build_agard
     from models.agard.aero import LATTICE
     from solver.pk import max_growth_rate
-    from solver.study import prepare_rfa
+    from solver.study import gated_rfa
     assert LATTICE["all-movable"] == LATTICE["clamped"]
     m = build_agard("all-movable", allow_compute=False)
     assert m.meta["default_speed_m_s"] == LCO_DEFAULT["speed_m_s"]
-    rfa = prepare_rfa(m, LCO_DEFAULT["mach"])
+    rfa = gated_rfa(m, LCO_DEFAULT["mach"])[0]          # the fit the time domain integrates (issue 15)
     rho, v = LCO_DEFAULT["density_kg_m3"], LCO_DEFAULT["speed_m_s"]
     assert max_growth_rate(m, rfa, rho, v, [0.0])[0] > 0 > max_growth_rate(m, rfa, rho, v, [1.0])[0]
 
