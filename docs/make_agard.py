@@ -16,7 +16,8 @@ from scipy.linalg import eigh  # noqa: E402
 
 import models  # noqa: E402
 from freeplay_app.validation_agard import (B_S, MASS_FROM_MU_KG, OMEGA_ALPHA, SLUG_FT3,  # noqa: E402
-                                           UPDATED_GATED_MACH, ZONA6_FSI, agard_flutter_point, frustum_volume_m3)
+                                           UPDATED_GATED_MACH, ZONA6_FSI, ZONA6_SOURCE, agard_flutter_point,
+                                           frustum_volume_m3)
 from models.agard import (EXPERIMENT, LCO_DEFAULT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS,  # noqa: E402
                           THESIS_FREE_HZ, THESIS_NOMINAL_HZ, build_structure, fictitious_mass_check)
 from models.agard.aero import AGARD_K, MAX_ASPECT, N_CHORD, agard_gaf_table, agard_grid  # noqa: E402
@@ -24,7 +25,7 @@ from models.agard.fe_check import fe_plate_frequencies  # noqa: E402
 from models.agard.plate import AgardGeometry, AgardMaterial, build_ritz_plate, thickness_ratio  # noqa: E402
 from solver.model import GafTable, ModalModel  # noqa: E402
 from solver.pk import max_growth_rate, statespace_flutter  # noqa: E402
-from solver.study import describing_function_curve, flutter_analysis, prepare_rfa, run_lco  # noqa: E402
+from solver.study import describing_function_curve, flutter_analysis, gated_rfa, run_lco  # noqa: E402
 from solver.timedomain import Disturbance  # noqa: E402
 
 DOCS = Path(__file__).parent
@@ -208,7 +209,7 @@ def updated_section(pts, upd_pts):
            "Flutter at the experiment's density (FSI with the experiment's ω_α and μ, as the rows above); pass "
            "criterion 5 % of the experiment at",
            f"Mach {' and '.join(f'{m:g}' for m in UPDATED_GATED_MACH)}, the transonic rows informative; ZONA6 "
-           "(linear panel method, facts §2) beside it:", "",
+           "(ZAERO Applications Manual, ZONA Technology; with the FE modes) beside it:", "",
            "| Mach | FSI updated | vs experiment | vs ZONA6 | ω_f/ω_α | FSI published constants | vs experiment "
            "| vs ZONA6 | FSI exp | FSI ZONA6 | exp ω_f/ω_α |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -387,9 +388,9 @@ def main():
                    f"{d['experiment_speed_m_s']:.1f} | {d['fsi']:.4f} | {d['experiment_fsi']:.4f} | "
                    f"{100 * (d['fsi'] - d['experiment_fsi']) / d['experiment_fsi']:+.1f} % | {zona6_cell(d)} | "
                    f"{d['frequency_ratio']:.3f} | {d['experiment_frequency_ratio']:.3f} |")
-    out += ["", "ZONA6 (the linear panel method of ZAERO, facts §2; ZAERO Applications Manual, AGARD 445.6 case) "
-            "gives FSI " + " and ".join(f"{z} at Mach {mm:g} ({100 * (z / EXPERIMENT[mm][3] - 1):+.1f} % from the "
-                                         "experiment)" for mm, z in ZONA6.items()) + ":",
+    out += ["", f"{ZONA6_SOURCE}, a linear panel method: "
+            + " and ".join(f"{100 * (z / EXPERIMENT[mm][3] - 1):+.1f} % from the experiment at Mach {mm:g}"
+                           for mm, z in ZONA6.items()) + ";",
             "a linear panel method on the FE model (the published density with the FE torsion frequency, see below) "
             "is within 5 % there."]
     # diagnostics: same shapes, changed frequencies / mass; and the Kirchhoff plate's own GAFs
@@ -469,7 +470,7 @@ def main():
             "  So our 4 % torsion-frequency excess is the 8 % mass deficit of the published density, which by",
             "  itself does not move the flutter speed (the mass row): it is not an error of our stiffness and",
             "  not the cause of the FSI excess. Models with the published density *and* the measured torsion",
-            "  frequency — the usual FE model and, we assume, the one ZONA6 was run on — are 8-10 % soft in",
+            "  frequency — the usual FE model, the one ZONA6 was run on (ZAERO's AGARD example) — are 8-10 % soft in",
             "  torsion, which lowers their flutter speed by about 4 % (the what-if row);",
             "* the doublet-lattice discretization: the 14-strip lattice used before issue 7 was 1.7 % low;",
             "  about +1 % is still to come from full spanwise convergence;",
@@ -519,20 +520,33 @@ def main():
     out += ["", "## Root freeplay ±0.5°, initial root rotation 4°", "",
             "**Where our model can have a freeplay LCO** (Kholodar: the free-root system flutters and the",
             "nominal one does not; the equivalent stiffness then settles where the system is neutrally stable).",
-            "Unstable speed intervals of the RFA state-space model, 20-500 m/s (1 m/s grid, bisection-refined):", "",
+            "Unstable speed intervals of the RFA state-space model, 20-500 m/s (1 m/s grid, bisection-refined):", ""]
+    rfas, checks = {}, {}
+    for c in THESIS_CONDITIONS:          # the fit every time history and state-space table below integrates
+        rfas[c["mach"]], checks[c["mach"]] = gated_rfa(m, c["mach"], c["density_kg_m3"])
+    out += ["Aerodynamics of every state-space table and time history of this section: the gated rational "
+            "approximation of each GAF Mach (`solver.study.gated_rfa`: the fit with the fewest aerodynamic states "
+            "whose state space reproduces p-k's flutter speed and frequency within 2 %, root nominal and at 0, "
+            "0.25, 0.5 × its stiffness; the shipped table `models/data/rfa_fits`): "
+            + "; ".join(f"Mach {mc:g} {k.method} ({k.n_lags} lags, {k.aero_states} aerodynamic states, fit error "
+                        f"{k.max_error:.1%}, gate {'passed' if k.passed else 'FAILED'})" for mc, k in checks.items())
+            + ". (Before issue 15: the ungated 4-lag geometric Roger fit, 40 aerodynamic states.) The "
+            "describing-function column still uses that Roger fit's state space "
+            "(`solver.study.describing_function_curve`).", "",
             "| Mach | ρ (kg/m³) | nominal root (×1) | free root (×0) |", "|---|---|---|---|"]
-    rfas = {}
+    iv678 = (unstable_intervals(m, rfas[0.678], 0.15, 1.0), unstable_intervals(m, rfas[0.678], 0.15, 0.0))
     for c in THESIS_CONDITIONS:
-        rfas[c["mach"]] = rfa = prepare_rfa(m, c["mach"])
+        rfa = rfas[c["mach"]]
         out.append(f"| {c['mach']} | {c['density_kg_m3']} | {fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 1.0))} | "
                    f"{fmt_intervals(unstable_intervals(m, rfa, c['density_kg_m3'], 0.0))} |")
     out += ["", f"Since issue 7 the all-movable tables are on the clamped wing's converged lattice ({N_CHORD} × "
             f"{agard_grid(g).n // 2 // N_CHORD} boxes per half, `models.agard.aero.LATTICE`). The root-freeplay",
             "results depend on it more than the clamped flutter speed does: the LCO window is the narrow speed",
             "range between the end of one nominal-root instability and the start of the next, and those edges move",
-            "with the lattice (M 0.678, ρ 0.15 kg/m³, the same structure and RFA order, only the strips changed):", "",
+            "with the lattice (M 0.678, ρ 0.15 kg/m³, the same structure, only the strips changed):", "",
             "| strips per half | nominal root (×1) | free root (×0) | LCO window (m/s) |", "|---|---|---|---|"]
     s_am = build_structure("all-movable", n_modes=10)
+    lattice_fits = []
     for asp in (1.0, 0.5, MAX_ASPECT):
         gr = agard_grid(g, n_chord=N_CHORD, max_aspect=asp)
         if asp == MAX_ASPECT:
@@ -541,12 +555,18 @@ def main():
             ql = agard_gaf_table(s_am, (0.678,), AGARD_K, gr)
             ml = dataclasses.replace(m, gaf=GafTable(mach=np.array([0.678]), k=np.array(AGARD_K), q=ql,
                                                      ref_chord_m=g.root_chord_m))
-            rl = prepare_rfa(ml, 0.678)
+            rl, lchk = gated_rfa(ml, 0.678, 0.15, accept=True)   # no time history on these lattices
+            lattice_fits.append(f"{gr.n // 2 // N_CHORD} strips: {lchk.method}, {lchk.aero_states} aerodynamic "
+                                f"states, gate {'passed' if lchk.passed else 'FAILED'}")
         wl = lco_windows(ml, rl, 0.15)
         out.append(f"| {gr.n // 2 // N_CHORD} | {fmt_intervals(unstable_intervals(ml, rl, 0.15, 1.0))} | "
                    f"{fmt_intervals(unstable_intervals(ml, rl, 0.15, 0.0))} | {fmt_windows(wl)} |")
+    out += ["", "(Each lattice's own gated fit at Mach 0.678: " + "; ".join(lattice_fits) + "; the converged "
+            "lattice's as above.)"]
+    nom, free = iv678
     out += ["", "Until issue 7 the study was made on 14 strips (the first row); its 19-21 Hz LCO of small amplitude at",
-            "250-270 m/s is gone on the converged lattice, where 250-267 m/s is inside the nominal-root flutter.", ""]
+            f"250-270 m/s is gone on the converged lattice, where {free[0][0]:.0f}-{nom[0][1]:.0f} m/s is inside the "
+            "nominal-root flutter.", ""]
     # where the LCO lives: the linear criterion over density
     dens = (0.1, 0.13, 0.14, 0.15, 0.175, 0.2, 0.23, 0.25, 0.3)
     out += ["**Where the LCO lives.** Speeds (1 m/s grid, 100-450 m/s) where the free root flutters and the nominal",
@@ -579,7 +599,7 @@ def main():
     cases += [(0.678, 0.15, 260.0, "both roots flutter")]
     cases += [(0.678, 0.15, v, "in our window") for v in (268.0, LCO_DEFAULT["speed_m_s"], 270.0)]
     cases += [(0.678, 0.2, 231.3, "thesis speed, ρ in our window")]
-    runs, df_err, lco_amp = [], [], []
+    runs, df_err, lco_amp, same_rel = [], [], [], []
     for mach, rho, v, why in cases:
         rfa = rfas[mach]
         g1 = max_growth_rate(m, rfa, rho, v, [1.0])[0]
@@ -588,7 +608,10 @@ def main():
         om = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=LCO_DURATION_S,
                      formulation="offset-moment")
         same = float(np.abs(es.result.hinge[0] - om.result.hinge[0]).max())
-        assert same <= 1e-12 * np.abs(om.result.hinge[0]).max(), same
+        # the same affine pieces: equal to rounding (1e-12 relative on the Roger fit; the gated minimum-state fits
+        # leave up to ≈ 3e-10, measured and printed below)
+        same_rel.append(same / np.abs(om.result.hinge[0]).max())
+        assert same_rel[-1] <= 1e-8, same
         om4 = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S,
                       formulation="offset-moment")
         rk = run_lco(m, v, density_kg_m3=rho, mach=mach, disturbance=DIST, duration_s=RK_DURATION_S, integrator="rk")
@@ -607,6 +630,8 @@ def main():
         if why != "in our window" or v == LCO_DEFAULT["speed_m_s"]:
             runs.append((f"M {mach}, ρ {rho}, V {v:g} m/s", es))
     lco_figure(runs)
+    out += ["", f"(Equivalent stiffness and offset moment on the exact propagator: max abs(Δθ)/max abs(θ) "
+            f"{max(same_rel):.1e} over the cases, rounding.)"]
     th = {c["mach"]: c for c in THESIS_CONDITIONS}
     dfu = {}
     for mach in th:
@@ -625,10 +650,11 @@ def main():
             "its divergence bound).", "",
             "Our model has a root-freeplay LCO only at higher densities than the thesis's (the density table): at",
             "M 0.678 from about ρ 0.14 kg/m³, in a window that is a few m/s wide at the thesis's ρ 0.15",
-            "(between the end of the nominal-root 36.9 Hz instability and the start of a 93 Hz one) and widens and",
+            f"(between the end of the nominal-root {nom[0][2]:.1f} Hz instability at {nom[0][1]:.1f} m/s and the start "
+            f"of a {nom[1][2]:.1f} Hz one at {nom[1][0]:.1f} m/s) and widens and",
             "moves to lower speeds as the density rises (it contains the thesis's 231.3 m/s at ρ 0.2); at M 0.954",
             "only from about ρ 0.23 kg/m³, six times the thesis's density. Inside the window the free",
-            "root flutters (18.9 Hz) but the LCO is not at that frequency: it is a 35 Hz oscillation of the",
+            f"root flutters ({free[0][2]:.1f} Hz) but the LCO is not at that frequency: it is a 35 Hz oscillation of the",
             "nominal-root pitch-torsion mode, with the gap making the root just soft enough on average for that",
             f"only-just-stable mode to be neutrally stable. Its amplitude is large ({min(lco_amp):.0f}-{max(lco_amp):.0f}° in the table, "
             f"{min(lco_amp) / 0.5:.0f}-{max(lco_amp) / 0.5:.0f} times",

@@ -9,7 +9,7 @@ from models.agard import (EXPERIMENT, REFERENCE_CLAMPED_HZ, THESIS_CONDITIONS, T
                           build_structure, fictitious_mass_check)
 from models.agard.plate import build_ritz_plate
 from solver.statespace import assemble_state_space
-from solver.study import flutter_analysis, prepare_rfa
+from solver.study import flutter_analysis, gated_rfa
 from solver.timedomain import Disturbance, simulate
 
 from .validation_registry import ValidationRow, row
@@ -32,7 +32,9 @@ OMEGA_ALPHA = 239.3          # first torsion [rad/s] of the FSI definition: the 
 MASS_FROM_MU_KG = 1.866
 #: Flutter speed index of the linear panel method ZONA6 (facts §2), Mach → FSI; no value at Mach 0.499 and 0.954
 ZONA6_FSI = {0.678: 0.4259, 0.901: 0.3689}
-ZONA6_SOURCE = "ZONA6 linear panel method, ZAERO Applications Manual (ZONA Technology), AGARD 445.6 weakened wing"
+#: the citation of the ZONA6 reference (the project's reference facts §2)
+ZONA6_SOURCE = ("ZONA6 (ZAERO Applications Manual, ZONA Technology), FSI 0.4259 at Mach 0.678 and 0.3689 at 0.901, "
+                "with the FE modes (ZAERO's AGARD example, 20 x 11 boxes)")
 #: Mach numbers where the updated structure's rows are gated (5 % of the experiment); the transonic ones inform
 UPDATED_GATED_MACH = (0.499, 0.678)
 
@@ -110,8 +112,8 @@ def _agard_fsi():
 
 def _zona6_note(d: dict) -> str:
     z = d["zona6_fsi"]
-    return "" if z is None else (f"; ZONA6 (ZAERO Applications Manual, ZONA Technology) {z:g}, ours "
-                                 f"{d['difference_from_zona6_percent']:+.1f} % from it")
+    return "" if z is None else (f"; {ZONA6_SOURCE}: ours {d['difference_from_zona6_percent']:+.1f} % from "
+                                 f"its {z:g}")
 
 
 @row("agard-fsi-updated-0.499", "agard-fsi-updated-0.678", "agard-fsi-updated-0.901", "agard-fsi-updated-0.954")
@@ -153,11 +155,13 @@ def _agard_fm():
 def _agard_identity():
     m = models.build("agard")
     c = THESIS_CONDITIONS[0]
-    ss = assemble_state_space(m, prepare_rfa(m, c["mach"]), c["density_kg_m3"], c["speed_m_s"])
+    rfa, chk = gated_rfa(m, c["mach"], c["density_kg_m3"])          # the fit the time domain integrates
+    ss = assemble_state_space(m, rfa, c["density_kg_m3"], c["speed_m_s"])
     d = Disturbance("hinge", np.deg2rad(4.0))
     es = simulate(ss, d, duration_s=1.0, formulation="equivalent-stiffness", integrator="rk", rtol=1e-12, atol=1e-14)
     om = simulate(ss, d, duration_s=1.0, formulation="offset-moment", integrator="exact")
     err = float(np.abs(es.hinge[0] - om.hinge[0]).max() / np.abs(om.hinge[0]).max())
     return [ValidationRow("agard-method-identity", err, 0.0, "max abs(Δθ) / max abs(θ) over 1 s", 1e-6,
                           "methodology §5 (same freeplay law, two formulations)", tolerance_kind="absolute",
-                          details={"condition": c, "switches": [len(es.switch_times), len(om.switch_times)]})]
+                          details={"condition": c, "switches": [len(es.switch_times), len(om.switch_times)],
+                                   "rfa": f"{chk.method}, {chk.aero_states} aerodynamic states (gated)"})]

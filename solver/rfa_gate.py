@@ -15,7 +15,18 @@ equivalent stiffnesses an LCO passes through, :data:`GATE_ELEMENT_RATIOS`):
   ``tolerance`` (2 %) of p-k's, or neither flutters in the range;
 * no instability of the state space where p-k is stable (a grid speed where
   the state space is unstable, p-k is not and no p-k crossing is within
-  ``tolerance``) up to the top of the range.
+  ``tolerance``) up to the top of the range;
+* no unstable state-space root above the band (damping g = 2 Re λ/|λ| >
+  :data:`G_NOISE`) that p-k does not have: p-k's roots there are carried, not
+  compared in detail, so an unstable p-k branch above the band within
+  :data:`OUT_OF_BAND_TOLERANCE` (10 %) in frequency and speed explains it; the
+  time domain integrates every root and would diverge (a flutter-band-weighted
+  Roger fit of vla-actuator at Mach 0.7 had a 2 kHz root at +55 1/s that p-k
+  does not have).  For a model with an envelope this is checked at the speeds
+  the table serves (:func:`served_speed_range`: the matched points of the
+  flight Mach numbers nearest to it, ÷ and × :data:`GATE_SPEED_MARGIN`), where
+  its time histories are run; below them (e.g. 20-130 m/s on the Mach 0.7
+  table, 140-260 Hz roots of every Roger fit) no time history is run.
 
 A p-k onset that no grid speed shows unstable (onset and return to stable
 between two grid speeds) is confirmed by p-k on :data:`N_REFINE` speeds over
@@ -44,8 +55,8 @@ from .rfa import RationalAero, default_lag_roots, fit_roger
 from .statespace import assemble_state_space, check_flight_condition
 
 __all__ = ["GATE_TOLERANCE", "GATE_ELEMENT_RATIOS", "GateCase", "MachCheck", "RfaCheck", "RfaGateError", "PkReference",
-           "gate_speeds", "gate_cases", "pk_reference", "gate_fit", "fit_description", "fit_fingerprint",
-           "model_fingerprint"]
+           "gate_speeds", "served_speed_range", "gate_cases", "pk_reference", "gate_fit", "fit_description",
+           "fit_fingerprint", "model_fingerprint", "OUT_OF_BAND_TOLERANCE"]
 
 GATE_TOLERANCE = 0.02       #: relative tolerance on flutter speed and frequency
 #: stiffness ratios of each element checked besides nominal: free (the Kholodar criterion) and two of the
@@ -56,6 +67,9 @@ G_NOISE = 1e-8              #: |g| at or below this counts as neutral (solver.pk
 N_SPEEDS = 60
 FREQUENCY_FLOOR_HZ = 1e-3   #: frequencies below this compare absolutely (a divergence is a 0 Hz root)
 N_REFINE = 41               #: speeds of the refined p-k that confirms an onset no grid speed shows unstable
+#: relative frequency and speed within which an unstable p-k branch above the band explains an unstable
+#: state-space root there (those roots are carried, not compared to GATE_TOLERANCE)
+OUT_OF_BAND_TOLERANCE = 0.1
 
 
 GATE_SPEED_MARGIN = 1.2      #: envelope models: checked up to this × the fastest matched speed a table serves
@@ -82,6 +96,25 @@ def gate_speeds(model: ModalModel, n: int = N_SPEEDS, mach: float | None = None)
             v_top, _ = matched_point(served[1], float(ft_to_m(alt_ft)))
             hi = GATE_SPEED_MARGIN * v_top
     return np.linspace(max(lo, 0.02 * hi), hi, n)
+
+
+def served_speed_range(model: ModalModel, mach: float) -> tuple[float, float] | None:
+    """(lowest / :data:`GATE_SPEED_MARGIN`, highest × :data:`GATE_SPEED_MARGIN`) matched speed [m/s] of the
+    envelope points whose nearest tabulated Mach is ``mach``: the speeds at which time histories on this table
+    are run (lowest: the lowest served flight Mach at the envelope's top altitude, the smallest speed of sound;
+    highest as :func:`gate_speeds`).  ``None`` for a model without an envelope or a table no point uses."""
+    env = model.meta.get("envelope")
+    if not isinstance(env, dict):
+        return None
+    served = _served_machs(model, float(mach), env)
+    if served is None:
+        return None
+    from .atmosphere import ft_to_m, matched_point
+    alts = [float(x[1]) for x in env["boundary"]] if env.get("boundary") else \
+        [float(x) for x in (env.get("altitude_ft") or [0.0])]
+    v_lo, _ = matched_point(served[0], float(ft_to_m(max(alts))))
+    v_hi, _ = matched_point(served[1], float(ft_to_m(min(alts))))
+    return v_lo / GATE_SPEED_MARGIN, v_hi * GATE_SPEED_MARGIN
 
 
 def _served_machs(model: ModalModel, mach: float, env: dict) -> tuple[float, float] | None:
@@ -134,6 +167,9 @@ class PkReference:
     unstable: np.ndarray                  #: (nv,) bool, an in-band branch with g > 0 at each grid speed
     crossing_speeds_m_s: np.ndarray       #: every in-band damping crossing (onset or not), unconfirmed ones aside
     unconfirmed_m_s: list = field(default_factory=list)   #: onsets a refined p-k did not reproduce (dropped)
+    #: (n_branches, nv) frequency [Hz] of each branch above the band where it has g > 0, NaN elsewhere (carried by
+    #: p-k, not compared in detail)
+    unstable_out_of_band_hz: np.ndarray | None = None
 
 
 @dataclass
@@ -152,6 +188,8 @@ class GateCase:
     passed: bool
     failure: str | None = None
     pk_unconfirmed_m_s: list = field(default_factory=list)   #: p-k onsets dropped by the refinement
+    #: [speed m/s, frequency Hz] of the first unstable state-space root above the band where p-k is stable there
+    out_of_band: list | None = None
 
     def summary(self) -> dict:
         return dict(self.__dict__)
@@ -347,25 +385,42 @@ def pk_reference(model: ModalModel, mach: float, density: float, speeds, ratios,
         j = int(np.argmax(np.where(band[:, 0], pk.damping_g[:, 0], -np.inf)))
         vf, ff = float(speeds[0]), float(pk.frequency_hz[j, 0])
     ref = PkReference(speeds_m_s=speeds, flutter_speed_m_s=vf, flutter_frequency_hz=ff, unstable=unstable,
-                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]), unconfirmed_m_s=dropped)
+                      crossing_speeds_m_s=np.array([c.speed_m_s for c in cr]), unconfirmed_m_s=dropped,
+                      unstable_out_of_band_hz=np.where((pk.damping_g > G_NOISE) & ~band, pk.frequency_hz, np.nan))
     if len(_PK_CACHE) > 512:
         _PK_CACHE.clear()
     _PK_CACHE[key] = ref
     return ref
 
 
-def _growth(model, fit, density, v, ratios, fmax) -> tuple[float, float]:
-    """Largest real part [1/s] of the in-band eigenvalues of the state matrix and its frequency [Hz]."""
+def _growth(model, fit, density, v, ratios, fmax, out_of_band: bool = False):
+    """Largest real part [1/s] of the in-band eigenvalues of the state matrix and its frequency [Hz]; with
+    ``out_of_band`` also the frequencies [Hz] of the roots above the band whose damping g = 2 Re/|λ| exceeds
+    :data:`G_NOISE` (an array, empty when every out-of-band root is stable)."""
     lam = np.linalg.eigvals(assemble_state_space(model, fit, density, v).matrix(ratios))
-    lam = lam[np.abs(lam.imag) / (2 * np.pi) <= fmax]
-    i = int(np.argmax(lam.real))
-    return float(lam[i].real), float(abs(lam[i].imag) / (2 * np.pi))
+    inband = np.abs(lam.imag) / (2 * np.pi) <= fmax
+    lin = lam[inband]
+    i = int(np.argmax(lin.real))
+    res = (float(lin[i].real), float(abs(lin[i].imag) / (2 * np.pi)))
+    if not out_of_band:
+        return res
+    lo = lam[~inband]
+    lo = lo[(2 * lo.real > G_NOISE * np.abs(lo)) & (lo.imag >= 0)]
+    return res, np.abs(lo.imag) / (2 * np.pi)
 
 
 def _statespace_scan(model, fit, density, speeds, ratios, fmax):
-    """(unstable (nv,) bool, first onset (speed, frequency) or None) of the state space in-band."""
-    gr = np.array([_growth(model, fit, density, v, ratios, fmax) for v in speeds])
+    """(unstable (nv,) bool, first onset (speed, frequency) or None, per grid speed the frequencies [Hz] of the
+    unstable roots above the band) of the state space: the time domain integrates every root, the band only
+    limits what is compared in detail with p-k."""
+    both = [_growth(model, fit, density, v, ratios, fmax, out_of_band=True) for v in speeds]
+    gr = np.array([b[0] for b in both])
+    oob = [b[1] for b in both]
     unstable = gr[:, 0] > 0
+    return (*_first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable), oob)
+
+
+def _first_onset(model, fit, density, speeds, ratios, fmax, gr, unstable):
     if unstable[0]:
         return unstable, (float(speeds[0]), float(gr[0, 1]))
     for i in range(speeds.size - 1):
@@ -382,7 +437,8 @@ def _statespace_scan(model, fit, density, speeds, ratios, fmax):
     return unstable, None
 
 
-def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol) -> GateCase:
+def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol, oob=None, fmax=np.inf,
+           oob_range=None) -> GateCase:
     vs, fs = ss_onset if ss_onset is not None else (None, None)
     vp, fp = ref.flutter_speed_m_s, ref.flutter_frequency_hz
     dv = df = None
@@ -415,10 +471,31 @@ def _judge(name, ratios, ref: PkReference, ss_unstable, ss_onset, speeds, tol) -
         at = f" (first state-space onset {vs:.4g} m/s, {fs:.4g} Hz)" if vs is not None and vs <= spurious else ""
         failures.append(f"the state space is unstable at {spurious:.4g} m/s{at} where p-k is stable "
                         f"(spurious instability below the top of the range, {speeds[-1]:.4g} m/s)")
+    # an unstable root above the band that p-k does not have: p-k's roots there are carried, not compared in
+    # detail, so an out-of-band instability of p-k within OUT_OF_BAND_TOLERANCE in frequency and speed explains it;
+    # one p-k does not have makes every time history diverge
+    first_oob = None
+    pk_hz = ref.unstable_out_of_band_hz
+    for i, freqs in enumerate(oob or []):
+        if oob_range is not None and not oob_range[0] <= speeds[i] <= oob_range[1]:
+            continue
+        for f in freqs:
+            win = np.abs(speeds / speeds[i] - 1.0) <= OUT_OF_BAND_TOLERANCE
+            cand = pk_hz[:, win] if pk_hz is not None else np.empty(0)
+            if not np.any(np.abs(cand[np.isfinite(cand)] - f) <= OUT_OF_BAND_TOLERANCE * f):
+                first_oob = [float(speeds[i]), float(f)]
+                break
+        if first_oob is not None:
+            break
+    if first_oob is not None:
+        failures.append(f"the state space has an unstable root at {first_oob[1]:.4g} Hz at {first_oob[0]:.4g} m/s, "
+                        f"above the {fmax:.4g} Hz band, which p-k does not have there (the time domain integrates "
+                        f"every root: it would diverge)")
     return GateCase(name=name, stiffness_ratios=[float(r) for r in ratios], pk_speed_m_s=vp, pk_frequency_hz=fp,
                     ss_speed_m_s=vs, ss_frequency_hz=fs, d_speed=dv, d_frequency=df, spurious_speed_m_s=spurious,
                     passed=not failures, failure="; ".join(failures) or None,
-                    pk_unconfirmed_m_s=list(ref.unconfirmed_m_s))
+                    pk_unconfirmed_m_s=list(ref.unconfirmed_m_s),
+                    out_of_band=first_oob)
 
 
 def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, density: float | None = None,
@@ -456,11 +533,12 @@ def gate_fit(model: ModalModel, fit: RationalAero, mach: float | None = None, de
     if not 0 < tolerance < 1:
         raise ValueError(f"tolerance must be in (0, 1), got {tolerance}")
     fmax = _band(model, max_frequency_hz)
+    served = served_speed_range(model, mach)       # out-of-band roots: judged where time histories are run
     cases = []
     for name, ratios in gate_cases(model, element_ratios):
         ref = pk_reference(model, mach, density, speeds, ratios, fmax, extrapolation, pk_solver)
-        unstable, onset = _statespace_scan(model, fit, density, speeds, ratios, fmax)
-        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance))
+        unstable, onset, oob = _statespace_scan(model, fit, density, speeds, ratios, fmax)
+        cases.append(_judge(name, ratios, ref, unstable, onset, speeds, tolerance, oob, fmax, served))
         if stop_at_first_failure and not cases[-1].passed:
             break
     desc = fit_description(fit)

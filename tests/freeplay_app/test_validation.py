@@ -27,6 +27,14 @@ KNOWN_GAPS = {
     # (no time domain: hinge-less) compares a 0.87 mHz p-k divergence "frequency" with the state space's 0 Hz
     # against the 1 mHz absolute floor (solver.rfa_gate.FREQUENCY_FLOOR_HZ)
     "rfa-gate-bah-0.2",
+    # the actuator's Mach 0.7 table: no fit passes since the gate checks roots above the band too (issue 15: the
+    # flutter-band Roger fit that passed in band had a 2 kHz root unstable from 129 m/s); its runs are refused
+    "rfa-gate-vla-actuator-0.7",
+    # on the gated fit (run_lco's default since issue 15; minimum-state, 8 states) the 12 m/s point of the
+    # high-frequency branch is an aperiodic LCO (as it was on the 4-lag Roger fit), whose max amplitude over the
+    # window is 4.03 deg against the describing function's 3.43 deg (row value 0.149; the Roger fit's aperiodic run gave
+    # 3.44 deg by chance); 14-21 m/s agree within 4 %. The row's tolerance is unchanged: an open gap for the lead.
+    "df-vs-time-domain",
 }
 
 
@@ -48,6 +56,8 @@ def test_agard_fsi_rows_carry_zona6_and_the_updated_structure_passes():
             assert d["zona6_fsi"] == z
             assert d["difference_from_zona6_percent"] == pytest.approx(100 * (rows[name].value / z - 1))
             assert "ZONA6" in rows[name].source
+            assert ("ZONA6 (ZAERO Applications Manual, ZONA Technology), FSI 0.4259 at Mach 0.678 and 0.3689 at "
+                    "0.901, with the FE modes (ZAERO's AGARD example, 20 x 11 boxes)") in rows[name].source
     assert rows["agard-fsi-updated-0.499"].details["zona6_fsi"] is None
     assert rows["agard-fsi-0.954"].details["difference_from_zona6_percent"] is None
     for mach in UPDATED_GATED_MACH:
