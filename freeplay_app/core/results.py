@@ -289,9 +289,8 @@ class ResultsFolder:
         table = table.replace_schema_metadata(meta)
         d = self.folder / _PARTS
         name = f"part-{len(_all_part_files(self.folder)):05d}-{uuid.uuid4().hex[:8]}.parquet"
-        tmp = d / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        os.replace(tmp, d / name)               # the commit point: the merged part replaces the others
+        with atomic_path(d / name) as tmp:      # the rename is the commit point: the merged part replaces the others
+            pq.write_table(table, tmp)
         _remove_replaced(self.folder)
         return len(names)
 
