@@ -243,11 +243,12 @@ def _changes(page, selector: str, values, keys, frames) -> dict:
             "load_average": load()}
 
 
-def bench_browser(n_aircraft: int, n_airfoil: int, root: Path = ROOT) -> dict:
-    """Cold start, first screen and typed changes on the served page (aircraft default, then airfoil)."""
+def bench_browser(n_aircraft: int, n_airfoil: int, root: Path = ROOT, port: int = 0) -> dict:
+    """Cold start, first screen and typed changes on the served page (aircraft default, then airfoil);
+    ``port`` 0: a free one."""
     from playwright.sync_api import sync_playwright
 
-    port = free_port()
+    port = port or free_port()
     url = f"http://127.0.0.1:{port}/freeplay_app"
     out = {}
     with sync_playwright() as p:
@@ -334,7 +335,7 @@ def measure(args) -> dict:
         if not Path(CHROMIUM).exists():
             print(f"{CHROMIUM} not found: browser benchmark skipped", file=sys.stderr)
         else:
-            result["browser"] = bench_browser(args.aircraft_samples, args.samples)
+            result["browser"] = bench_browser(args.aircraft_samples, args.samples, port=args.port)
     return result
 
 
@@ -393,6 +394,7 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=10, help="airfoil airspeed changes to time (default 10)")
     ap.add_argument("--aircraft-samples", type=int, default=5, help="aircraft freeplay changes (default 5)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--port", type=int, default=0, help="port of the served page (default: a free one)")
     ap.add_argument("--no-browser", action="store_true", help="only the import time and the in-process profile")
     ap.add_argument("--baseline", metavar="REV", help="also measure the page of git revision REV, same run")
     ap.add_argument("--pyinstrument", metavar="FILE", help="write a pyinstrument profile of the aircraft changes")

@@ -28,6 +28,7 @@ from panel.io.state import set_curdoc
 
 from . import export
 from .figures import StudyFigures
+from .plot_data import DISPLAY_POINTS
 from .importer import ImportPanel, SessionRegistry
 from .cards import flutter_card, result_card
 from .core.case import SURFACE_ALL
@@ -170,7 +171,8 @@ class StudyApp(pn.viewable.Viewer):
         try:
             self.study.close()
             self.limits_view.close()
-            self.compare_view.close()
+            if self._compare_view is not None:
+                self._compare_view.close()
             self.envelope_view.close()
             self._location = None
         except Exception:          # cleaning up must never raise into Bokeh's session teardown
@@ -252,17 +254,31 @@ class StudyApp(pn.viewable.Viewer):
         self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
                                           css_classes=["fp-progress-text"])
         self.limits_view = LimitsView(self.study)
-        self.compare_view = ComparisonView(self.study)
+        self._compare_view = self._motion_view = None      # built when their section is first opened
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
         self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
         # its plots are sent to the page when the section is first opened (not with the first screen)
         self.compare_card = pn.Card(title="Bush vs actuator", collapsed=True,
                                     sizing_mode="stretch_width", css_classes=["fp-compare-card"])
-        # the motion on screen (freeplay_app/animation_view.py): computed only while the section is open
-        self.motion_view = MotionView(self.study)
-        self.motion_card = pn.Card(self.motion_view, title="Motion (play the run)", collapsed=True,
+        # the motion on screen (freeplay_app/animation_view.py): built and sent when the section is first
+        # opened, computed only while it is open
+        self.motion_card = pn.Card(title="Motion (play the run)", collapsed=True,
                                    sizing_mode="stretch_width", css_classes=["fp-motion-card"])
+
+    @property
+    def compare_view(self) -> ComparisonView:
+        """The bush-vs-actuator view (built on first use: its section starts collapsed)."""
+        if self._compare_view is None:
+            self._compare_view = ComparisonView(self.study)
+        return self._compare_view
+
+    @property
+    def motion_view(self) -> MotionView:
+        """The motion view (built on first use: its section starts collapsed)."""
+        if self._motion_view is None:
+            self._motion_view = MotionView(self.study)
+        return self._motion_view
 
     # ------------------------------------------------------------ plots
     def _shown_elements(self, lco):
@@ -275,7 +291,8 @@ class StudyApp(pn.viewable.Viewer):
         """Create the figures and their panes once per session; results only replace their data
         (:class:`freeplay_app.figures.StudyFigures`)."""
         s = self.study
-        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False)
+        # the page draws each line at display resolution (peaks kept, float32); the exports every sample
+        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False, display_points=DISPLAY_POINTS)
         kw = dict(sizing_mode="stretch_width")
         self.time_pane = pn.Column(pn.pane.Bokeh(figs.hinge_fig, **kw), pn.pane.Bokeh(figs.acc_fig, **kw),
                                    css_classes=["fp-time"], min_height=540, **kw)
@@ -494,12 +511,13 @@ class StudyApp(pn.viewable.Viewer):
                          self.compare_card, sizing_mode="stretch_width")
 
     def _on_section(self, *_):
-        """The comparison is drawn when its section is first opened; it and the motion compute only while
-        their section is open."""
-        if not self.compare_card.collapsed and not len(self.compare_card):
-            self.compare_card.objects = [self.compare_view]
-        self.compare_view.active = not self.compare_card.collapsed
-        self.motion_view.active = not self.motion_card.collapsed
+        """The comparison and the motion are built and drawn when their section is first opened (not with
+        the first screen); they compute only while their section is open."""
+        for card, view in ((self.compare_card, "compare_view"), (self.motion_card, "motion_view")):
+            if not card.collapsed and not len(card):
+                card.objects = [getattr(self, view)]
+            if getattr(self, "_" + view) is not None:
+                getattr(self, view).active = not card.collapsed
 
     def template(self) -> pn.template.BaseTemplate:
         """The full page (sidebar + main area) as a Panel template."""

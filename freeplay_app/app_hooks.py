@@ -8,7 +8,7 @@ import and the Mach sweep) on a background thread, so that the first browser
 session finds them ready; the flutter map is left to the sessions (it starts
 once a page has its first results).  Sessions share only these immutable caches.
 
-It also starts ``python -m solver.timedomain.warmup`` in a separate process:
+Then it starts ``python -m solver.timedomain.warmup`` in a separate process:
 on a fresh install numba compiles the integrators' kernels there (≈ 14 s,
 once; the on-disk cache serves every later process in well under a second),
 so the first actuator run of a session does not wait for the compiler.
@@ -68,6 +68,14 @@ def on_session_destroyed(session_context) -> None:
         _release_memory()
 
 
+def _warm_then_kernels() -> None:
+    """The default study first, then the kernel warm-up process: on an installed machine (kernels cached)
+    that process only costs its ~2 s of CPU for imports, which at start-up competed on a 2-core machine
+    with the first page and its runs; the kernels it warms are those of the other element kinds and
+    integrators (the default study's own are compiled or loaded by the server's first run)."""
+    _warm()
+    _kernel_warmup()
+
+
 def on_server_loaded(server_context) -> None:
-    threading.Thread(target=_kernel_warmup, name="freeplay-kernel-warmup", daemon=True).start()
-    threading.Thread(target=_warm, name="freeplay-warm", daemon=True).start()
+    threading.Thread(target=_warm_then_kernels, name="freeplay-warm", daemon=True).start()

@@ -16,16 +16,19 @@ other branches are sent only while :attr:`StudyFigures.all_modes` is on.  No
 legend lies inside a plot frame (legends are placed right of the frame) and
 the hover names the mode; every title has the size :data:`TITLE_SIZE`.
 
-The live page (:mod:`freeplay_app.app`) shows them in ``pn.pane.Bokeh``; the
-standalone HTML export (:func:`freeplay_app.export.plots_html`) draws the same
-figures once.
+The live page (:mod:`freeplay_app.app`) shows them in ``pn.pane.Bokeh`` with
+``display_points`` (each time history and phase portrait decimated for the
+screen, peaks kept, float32); the standalone HTML export
+(:func:`freeplay_app.export.plots_html`) and the report draw the same figures
+once with every sample.
 """
 from __future__ import annotations
 
 import numpy as np
 from bokeh.core.properties import value
 from bokeh.layouts import column
-from bokeh.models import (BoxAnnotation, ColumnDataSource, DataRange1d, HoverTool, Legend, LegendItem, Span)
+from bokeh.models import (BoxAnnotation, ColumnDataSource, DataRange1d, GlyphRenderer, HoverTool, Legend, LegendItem,
+                          Line, Span)
 from bokeh.plotting import figure
 
 from . import plot_data as pd
@@ -62,8 +65,19 @@ MAX_LEGEND_LINES = 8
 
 def _proxy(fig, **visuals):
     """An empty renderer with fixed visuals for a legend entry: a legend drawn from a colour-mapped source
-    that shrinks or empties breaks BokehJS (a range error while painting the legend)."""
-    return fig.line([], [], **visuals)
+    that shrinks or empties breaks BokehJS (a range error while painting the legend).
+
+    A bare ``GlyphRenderer`` on one empty source per figure (4 Bokeh models, against 9 for
+    ``fig.line([], [])`` with its own source, selection and hover/muted glyphs): the page has 20 of them.
+    """
+    src = getattr(fig, "_fp_proxy_source", None)
+    if src is None:
+        src = ColumnDataSource({"x": [], "y": []})
+        fig._fp_proxy_source = src
+    r = GlyphRenderer(data_source=src, glyph=Line(x="x", y="y", **visuals), nonselection_glyph=None,
+                      muted_glyph=None, hover_glyph=None)
+    fig.renderers.append(r)
+    return r
 
 
 def _line_legend(fig, colors) -> list:
@@ -86,19 +100,19 @@ def _show_lines(legend, names) -> None:
     legend.visible = len(names) > 1
 
 
-def _column(v):
+def _column(v, dtype=float):
     """A column as the page reads it: an empty array as an empty list, every array (also each line of a
-    multi-line column) a C-ordered float copy of its own, not a view into a result's array nor the same
+    multi-line column) a C-ordered ``dtype`` copy of its own, not a view into a result's array nor the same
     object twice (the page reported "Offset is outside the bounds of the DataView" before)."""
     if isinstance(v, np.ndarray):
-        return [] if v.size == 0 else np.array(v, dtype=float, order="C")     # an own buffer per column
+        return [] if v.size == 0 else np.array(v, dtype=dtype, order="C")     # an own buffer per column
     if isinstance(v, list):
-        return [np.array(x, dtype=float, order="C") if isinstance(x, np.ndarray) else x for x in v]
+        return [np.array(x, dtype=dtype, order="C") if isinstance(x, np.ndarray) else x for x in v]
     return v
 
 
-def _set(source: ColumnDataSource, data: dict) -> None:
-    source.data = {k: _column(v) for k, v in data.items()}
+def _set(source: ColumnDataSource, data: dict, dtype=float) -> None:
+    source.data = {k: _column(v, dtype) for k, v in data.items()}
 
 
 class StudyFigures:
@@ -110,11 +124,17 @@ class StudyFigures:
         The model (for the control surface's own mode on V-g/V-f); :meth:`set_model` changes it.
     all_modes : bool
         Draw every p-k branch (up to :data:`freeplay_app.plot_data.MAX_BRANCHES`), not only the key ones.
+    display_points : int, optional
+        The live page: at most this many points per line of the time histories and phase portraits
+        (:func:`freeplay_app.plot_data.display_indices`, peaks kept) sent as float32.  ``None`` (the
+        HTML export and the report): every sample of the solver, float64.
     """
 
-    def __init__(self, model=None, all_modes: bool = False):
+    def __init__(self, model=None, all_modes: bool = False, display_points: int | None = None):
         self.model = model
         self.all_modes = bool(all_modes)
+        self.display_points = display_points
+        self._dtype = float if display_points is None else np.float32
         self._flutter = (None, None)
         self._build_run()
         self._build_df()
@@ -249,8 +269,9 @@ class StudyFigures:
 
     def set_run(self, lco, elements=None) -> None:
         """A new time-domain run: hinge rotation, acceleration, phase portraits, current point, speed markers."""
-        h = pd.hinge_columns(lco, elements)
-        _set(self.hinge_source, {k: h[k] for k in ("time", "hinge", "name", "color")})
+        n, dt = self.display_points, self._dtype
+        h = pd.hinge_columns(lco, elements, max_points=n)
+        _set(self.hinge_source, {k: h[k] for k in ("time", "hinge", "name", "color")}, dt)
         _show_lines(self.hinge_legend, h["name"])
         for box, (lo, hi), attrs in ((self.hinge_band, h["band"] or (0, 0), ("bottom", "top")),
                                      (self.hinge_window, h["window"] or (0, 0), ("left", "right"))):
@@ -260,8 +281,8 @@ class StudyFigures:
         else:
             self.hinge_fig.title.text = (f"Hinge rotation ({lco.element} band ±{(h['band'][1] - h['band'][0]) / 2:.2f}°,"
                                          f" shaded window: converged)")
-        a = pd.acceleration_columns(lco)
-        _set(self.acc_source, {k: a[k] for k in ("time", "acceleration", "name", "color")})
+        a = pd.acceleration_columns(lco, max_points=n)
+        _set(self.acc_source, {k: a[k] for k in ("time", "acceleration", "name", "color")}, dt)
         _show_lines(self.acc_legend, a["name"])
         rms = a["rms_g"]
         lim = a["limit_g"]
@@ -276,16 +297,16 @@ class StudyFigures:
             rms_text = "—" if rms is None else f"{rms:.3f} g"
             self.acc_fig.title.text = f"{label[0].upper()}{label[1:]}: RMS {rms_text}, limit {lim:g} g"
             self.acc_fig.yaxis.axis_label = f"{pd.acceleration_label(lco, short=True)} (g)"
-        p = pd.hinge_phase_columns(lco)
-        _set(self.hinge_phase_source, {"hinge_window": p["hinge_window"], "hinge_rate": p["hinge_rate"]})
+        p = pd.hinge_phase_columns(lco, max_points=n)
+        _set(self.hinge_phase_source, {"hinge_window": p["hinge_window"], "hinge_rate": p["hinge_rate"]}, dt)
         d0 = p["freeplay_deg"]
         self.phase_lines[0].location = None if d0 is None else d0
         self.phase_lines[1].location = None if d0 is None else -d0
         self.hinge_phase_fig.title.text = ("Phase portrait: hinge" if lco is None else
                                            f"Phase portrait: {lco.element} hinge, {lco.metrics.window_start_s:.2f}-"
                                            f"{lco.metrics.window_end_s:.2f} s")
-        q = pd.acceleration_phase_columns(lco)
-        _set(self.acc_phase_source, {"acceleration_window": q["acceleration_window"], "jerk": q["jerk"]})
+        q = pd.acceleration_phase_columns(lco, max_points=n)
+        _set(self.acc_phase_source, {"acceleration_window": q["acceleration_window"], "jerk": q["jerk"]}, dt)
         self.acc_phase_fig.title.text = ("Phase portrait: acceleration" if q["label"] is None or lco is None
                                          else f"Phase portrait: {q['label']}")
         self.acc_phase_fig.xaxis.axis_label = f"{q['label'] or 'acceleration'} (g)"

@@ -12,6 +12,14 @@ Column names (the page probes of the benchmark and tests read them):
 ``hinge_window``/``hinge_rate``, ``acceleration_window``/``jerk``,
 ``speed``/``amplitude`` (describing function, sweep, current run),
 ``speed``/``damping`` and ``speed``/``frequency`` (p-k branches, one array per branch).
+
+Display resolution: the run plots' functions take ``max_points``.  ``None``
+(the default: the HTML export, the report, a notebook) gives every sample of
+the solver; the live page passes :data:`DISPLAY_POINTS` and gets each line
+reduced by :func:`display_indices` — a peak-preserving decimation that keeps
+every local extremum (while they fit) and the minimum and maximum of every
+bucket of samples, so the drawn envelope and every peak value are the
+solver's own.  The CSV export and the metrics never go through here.
 """
 from __future__ import annotations
 
@@ -21,7 +29,7 @@ import numpy as np
 
 from solver.lco import G0
 
-__all__ = ["TITLE_SIZE", "COLORS", "MODE_COLORS", "STATUS_COLORS", "SWEEP_CLASSES", "MAX_BRANCHES", "hinge_rate", "acceleration_label",
+__all__ = ["TITLE_SIZE", "DISPLAY_POINTS", "display_indices", "COLORS", "MODE_COLORS", "STATUS_COLORS", "SWEEP_CLASSES", "MAX_BRANCHES", "hinge_rate", "acceleration_label",
            "hinge_columns", "acceleration_columns", "hinge_phase_columns", "acceleration_phase_columns",
            "df_branches", "df_columns", "sweep_columns", "current_point_columns", "shown_branches",
            "key_branches", "surface_mode", "flutter_columns", "crossing_columns", "flutter_speeds_text"]
@@ -40,6 +48,74 @@ SWEEP_CLASSES = (("lco-periodic", "time domain: LCO"), ("lco-nonperiodic", "time
 MAX_BRANCHES = 40
 #: a model with at most this many branches shows them all as key branches (the airfoil: 3)
 FEW_BRANCHES = 4
+
+
+#: at most this many points per line of the page's time histories and phase portraits: min and max of a
+#: bucket per pixel column of a time-plot frame up to 1,000 px wide (the frame of the page's time plots
+#: is about 600 px at 1366×768 and 1,100 px at 1920×1080; the solver writes 3,001 samples per 3 s run)
+DISPLAY_POINTS = 2000
+
+
+def _extrema(y: np.ndarray) -> np.ndarray:
+    """Indices of the strict local extrema of ``y`` (sign changes of its slope; on a plateau its last sample)."""
+    d = np.sign(np.diff(y))
+    nz = np.flatnonzero(d)
+    if nz.size < 2:
+        return np.zeros(0, int)
+    s = d[nz]
+    turn = np.flatnonzero(s[1:] != s[:-1])          # slope changes sign between nz[turn] and nz[turn + 1]
+    return nz[turn + 1]
+
+
+def _bucket_extremes(y: np.ndarray, n_buckets: int) -> np.ndarray:
+    """Indices of the minimum and maximum of each of ``n_buckets`` contiguous buckets of ``y[1:-1]``."""
+    inner = y[1:-1]
+    n = inner.size
+    if n == 0 or n_buckets < 1:
+        return np.zeros(0, int)
+    w = -(-n // n_buckets)                          # samples per bucket (the last one may be shorter)
+    rows = -(-n // w)
+    hi = np.full(rows * w, -np.inf)
+    lo = np.full(rows * w, np.inf)
+    finite = np.isfinite(inner)
+    hi[:n] = np.where(finite, inner, -np.inf)
+    lo[:n] = np.where(finite, inner, np.inf)
+    base = np.arange(rows) * w + 1
+    idx = np.concatenate([base + hi.reshape(rows, w).argmax(axis=1), base + lo.reshape(rows, w).argmin(axis=1)])
+    return idx[idx < n + 1]
+
+
+def display_indices(ys, max_points: int | None) -> np.ndarray:
+    """Sample indices to draw of one line (or a phase portrait: both coordinates) at display resolution.
+
+    Parameters
+    ----------
+    ys : sequence of numpy.ndarray
+        The line's coordinates sampled at the same instants (time history: its values; phase
+        portrait: both coordinates), each of length ``n``.
+    max_points : int or None
+        At most this many indices are returned (at least 16); ``None`` or ``n <= max_points``: all.
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing indices: the first and last sample, every strict local extremum of each coordinate
+        when they fit in half the budget (an LCO has a few per period; a noisy line may not), and the
+        minimum and maximum of each coordinate over each of equal buckets filling the rest, so the
+        decimated line has the original's value at each kept instant and the same extreme over every
+        bucket.
+    """
+    ys = [np.asarray(y, dtype=float) for y in ys]
+    n = ys[0].size if ys else 0
+    if max_points is None or n <= max_points:
+        return np.arange(n)
+    max_points = max(int(max_points), 16)
+    ext = np.unique(np.concatenate([_extrema(y) for y in ys]))
+    if ext.size > (max_points - 2) // 2:
+        ext = np.zeros(0, int)                     # too many to keep all: the buckets' extremes only
+    n_buckets = (max_points - 2 - ext.size) // (2 * len(ys))
+    keep = [np.array([0, n - 1]), ext] + [_bucket_extremes(y, n_buckets) for y in ys]
+    return np.unique(np.concatenate(keep))
 
 
 def _deg(x):
@@ -93,11 +169,18 @@ def acceleration_label(lco, short: bool = False) -> str:
 
 
 # ------------------------------------------------------------------ run plots
-def hinge_columns(lco, elements=None) -> dict:
+def _line(t, y, max_points):
+    """(t, y) of one line at display resolution (:func:`display_indices`)."""
+    i = display_indices([y], max_points)
+    return (t, y) if i.size == len(y) else (t[i], y[i])
+
+
+def hinge_columns(lco, elements=None, max_points: int | None = None) -> dict:
     """Hinge rotation δ(t) [deg] of ``elements`` (default every element of the run), one array each.
 
     Also: ``band`` (low, high) of the studied element's free band ±δ0 about its centre [deg] and
-    ``window`` (start, end) of the converged window [s] (None without a run).
+    ``window`` (start, end) of the converged window [s] (None without a run).  ``max_points``: at
+    most this many points per line (:func:`display_indices`; None: every sample).
     """
     if lco is None:
         return {"time": [], "hinge": [], "name": [], "color": [], "band": None, "window": None}
@@ -106,8 +189,9 @@ def hinge_columns(lco, elements=None) -> dict:
     cols = {"time": [], "hinge": [], "name": [], "color": []}
     for i, nm in enumerate(res.element_names):
         if nm in names:
-            cols["time"].append(np.asarray(res.t, float))
-            cols["hinge"].append(_deg(res.hinge[i]))
+            t, y = _line(np.asarray(res.t, float), _deg(res.hinge[i]), max_points)
+            cols["time"].append(t)
+            cols["hinge"].append(y)
             cols["color"].append(COLORS[len(cols["name"]) % len(COLORS)])
             cols["name"].append(nm)
     el = lco.model.element(lco.element)
@@ -116,30 +200,41 @@ def hinge_columns(lco, elements=None) -> dict:
     return {**cols, "band": (c0 - d0, c0 + d0), "window": (float(m.window_start_s), float(m.window_end_s))}
 
 
-def acceleration_columns(lco) -> dict:
-    """Acceleration a(t) [g] of each criterion output, with ``rms_g`` (None: not defined) and ``limit_g``."""
+def acceleration_columns(lco, max_points: int | None = None) -> dict:
+    """Acceleration a(t) [g] of each criterion output, with ``rms_g`` (None: not defined) and ``limit_g``;
+    ``max_points`` as in :func:`hinge_columns`."""
     names, labels, acc = _acc_components(lco)
     if lco is None or acc.size == 0:
         return {"time": [], "acceleration": [], "name": [], "color": [], "rms_g": None,
                 "limit_g": None if lco is None else lco.acceleration_limit_g}
     t = np.asarray(lco.result.t, float)
-    return {"time": [t] * acc.shape[0], "acceleration": [acc[i] for i in range(acc.shape[0])],
+    lines = [_line(t, acc[i], max_points) for i in range(acc.shape[0])]
+    return {"time": [x for x, _ in lines], "acceleration": [y for _, y in lines],
             "name": labels, "color": [COLORS[(i + 2) % len(COLORS)] for i in range(acc.shape[0])],
             "rms_g": lco.metrics.acceleration_rms_g, "limit_g": lco.acceleration_limit_g}
 
 
-def hinge_phase_columns(lco) -> dict:
-    """δ vs dδ/dt [deg, deg/s] of the metrics element over the converged window, and its δ0 [deg]."""
+def _portrait(x, y, max_points):
+    """Both coordinates of a phase portrait at display resolution (the extremes of either kept)."""
+    i = display_indices([x, y], max_points)
+    return (x, y) if i.size == len(x) else (x[i], y[i])
+
+
+def hinge_phase_columns(lco, max_points: int | None = None) -> dict:
+    """δ vs dδ/dt [deg, deg/s] of the metrics element over the converged window, and its δ0 [deg];
+    ``max_points`` as in :func:`hinge_columns`."""
     if lco is None:
         return {"hinge_window": np.zeros(0), "hinge_rate": np.zeros(0), "freeplay_deg": None}
     i = lco.result.element_names.index(lco.element)
     w = _window(lco)
-    return {"hinge_window": _deg(lco.result.hinge[i][w]), "hinge_rate": _deg(hinge_rate(lco)[i][w]),
+    x, y = _portrait(_deg(lco.result.hinge[i][w]), _deg(hinge_rate(lco)[i][w]), max_points)
+    return {"hinge_window": x, "hinge_rate": y,
             "freeplay_deg": float(_deg(lco.model.element(lco.element).freeplay_rad))}
 
 
-def acceleration_phase_columns(lco) -> dict:
-    """a vs da/dt [g, g/s] of the first acceleration output over the converged window."""
+def acceleration_phase_columns(lco, max_points: int | None = None) -> dict:
+    """a vs da/dt [g, g/s] of the first acceleration output over the converged window; ``max_points`` as
+    in :func:`hinge_columns`."""
     _, labels, acc = _acc_components(lco)
     if lco is None or acc.size == 0:
         return {"acceleration_window": np.zeros(0), "jerk": np.zeros(0), "label": labels[0] if labels else None}
@@ -147,7 +242,8 @@ def acceleration_phase_columns(lco) -> dict:
     a = acc[0]
     jerk = np.gradient(a, t) if t.size > 1 else np.zeros_like(a)
     w = _window(lco)
-    return {"acceleration_window": a[w], "jerk": jerk[w], "label": labels[0]}
+    x, y = _portrait(a[w], jerk[w], max_points)
+    return {"acceleration_window": x, "jerk": y, "label": labels[0]}
 
 
 # ------------------------------------------------------------------ describing function overlay

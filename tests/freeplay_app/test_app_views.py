@@ -208,7 +208,8 @@ def test_page_updates_plot_data_in_place(app):
     root = app.__panel__().get_root(doc)
     doc.add_root(root)
     hinge = [c for c in _sources(root) if "hinge" in c.data and "time" in c.data]
-    assert len(hinge) == 1 and len(hinge[0].data["hinge"][0]) == s.lco.result.t.size
+    n = min(s.lco.result.t.size, plot_data.DISPLAY_POINTS)             # the page: at display resolution
+    assert len(hinge) == 1 and n // 2 < len(hinge[0].data["hinge"][0]) <= n
     ids0, data0 = _snapshot(root, app.figures)
     changed = []
     doc.on_change(lambda event: changed.append(getattr(event, "model", None)))
@@ -222,7 +223,10 @@ def test_page_updates_plot_data_in_place(app):
     sent = {m.id for m in changed if m is not None}
     assert app.figures.g_sources["nominal"].id not in sent and app.figures.df_sources["stable"].id not in sent
     assert app.figures.hinge_source.id in sent
-    np.testing.assert_allclose(app.figures.hinge_source.data["hinge"][0], np.rad2deg(s.lco.result.hinge[0]))
+    full = np.rad2deg(s.lco.result.hinge[0])
+    kept = plot_data.display_indices([full], plot_data.DISPLAY_POINTS)
+    np.testing.assert_allclose(app.figures.hinge_source.data["hinge"][0], full[kept], rtol=1e-6)   # float32
+    np.testing.assert_allclose(app.figures.hinge_source.data["time"][0], s.lco.result.t[kept], rtol=1e-6)
     assert "10.300 m/s" in app.card.object
     assert app.figures.g_speed.location == app.figures.f_speed.location == 10.3
 
