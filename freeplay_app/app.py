@@ -207,6 +207,10 @@ class StudyApp(pn.viewable.Viewer):
                                                   css_classes=["fp-hinge-moment-limit"])
         # aircraft: the envelope map (click or drag the point; the zero-stiffness flutter map of the surface)
         self.envelope_view = EnvelopeView(s, start_map=not self._defer_map)
+        # the map is sent after the first screen (its HoloViews render was about half of the page's build)
+        # and only for a model with an envelope (hidden otherwise): see _show_deferred
+        self.map_slot = pn.Column(sizing_mode="stretch_width", margin=0, css_classes=["fp-map-slot"])
+        self._page_loaded = pn.state.curdoc is None or pn.state.curdoc.session_context is None
         self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
 
         self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
@@ -226,7 +230,7 @@ class StudyApp(pn.viewable.Viewer):
             self.w_kind, self.kind_note,
             pn.Card(self.w_offset, self.w_preload, self.w_hm_limit, title="Freeplay law and hinge moment",
                     collapsed=True, sizing_mode="stretch_width", css_classes=["fp-law-card"]),
-            "### Envelope point", self.w_speed, self.w_mach, self.w_alt, self.w_gaf_mach, self.envelope_view,
+            "### Envelope point", self.w_speed, self.w_mach, self.w_alt, self.w_gaf_mach, self.map_slot,
             "### Simulation", self.w_formulation, self.w_dist, self.w_mode, self.w_modal, self.w_dist_deg,
             self.w_pulse, self.w_duration, self.w_sweep_n,
             "### Export", self.dl_time, self.dl_summary, self.dl_html,
@@ -256,7 +260,8 @@ class StudyApp(pn.viewable.Viewer):
         self.limits_view = LimitsView(self.study)
         self._compare_view = self._motion_view = None      # built when their section is first opened
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
-        self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",
+        # (its view is put in when the page is on the screen and the model is an aircraft: _show_deferred)
+        self.limits_card = pn.Card(title="Allowable freeplay over the envelope (0.12 g)",
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
         # its plots are sent to the page when the section is first opened (not with the first screen)
         self.compare_card = pn.Card(title="Bush vs actuator", collapsed=True,
@@ -397,12 +402,25 @@ class StudyApp(pn.viewable.Viewer):
         self.flutter_pane.loading = model or "flutter" in busy
         self.df_pane.loading = model or "df" in busy
 
+    def _show_deferred(self) -> None:
+        """Put the envelope view in the sidebar and the allowable-freeplay view in its section once the page
+        is on the screen (a page without a server session: at once), and only for a model they apply to
+        (an envelope; an aircraft): not part of the first screen, hidden otherwise."""
+        info = self.study.info
+        if not self._page_loaded or info is None:
+            return
+        if info.envelope and not len(self.map_slot):
+            self.map_slot.objects = [self.envelope_view]
+        if info.aircraft and not len(self.limits_card):
+            self.limits_card.objects = [self.limits_view]
+
     def _on_info(self, *_):
         s = self.study
         info = s.info
         if info is None:
             return
         envelope = info.envelope
+        self._show_deferred()
         # the allowable-freeplay table and the bush/actuator comparison are the aircraft's
         self.limits_card.visible = self.compare_card.visible = bool(info.aircraft)
         self.w_speed.visible = not envelope
@@ -454,6 +472,8 @@ class StudyApp(pn.viewable.Viewer):
         self.card.object = _card_html(card)
 
     def _loaded(self):
+        self._page_loaded = True
+        self._show_deferred()
         self.study.resume()
         s = self.study
         if not s.run_sweep or s.info is None or not s.info.element_names:
