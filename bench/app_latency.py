@@ -14,7 +14,8 @@ Measurements (each printed with the load average ``/proc/loadavg`` beside it —
   - ``cold_start_s``: from launching ``panel serve`` to the complete default (aircraft) page: results
     card, hinge rotation, acceleration, phase portraits, the LCO-amplitude overlay (describing function
     and the finished time-domain sweep) and V-g/V-f, all with data;
-  - ``first_screen_s``: a new session of the running server to the run plotted (hinge and acceleration);
+  - ``first_screen_s``: a new session of the running server to the run plotted (hinge and acceleration),
+    with ``first_screen_models`` the number of Bokeh models in the page then;
   - ``change``: a typed widget change (aircraft: freeplay; airfoil ``?model=airfoil``: airspeed) → every
     plot that the change concerns has new data in the page (hinge, acceleration, both phase portraits,
     and for a freeplay change the describing-function overlay), p50/p95, with the websocket bytes the
@@ -99,6 +100,10 @@ COMPLETE_JS = """() => {
   const done = prog !== null && prog.dataset.done === '1';
   return hinge && acc && phase && df && vg && done && find(document, '.fp-card') !== null;
 }"""
+#: JavaScript: the number of Bokeh models in the page (all of its documents)
+MODELS_JS = "() => Bokeh.documents.reduce((n, d) => n + d.all_models.size, 0)"
+
+
 def load() -> str:
     """The load average (1, 5, 15 min) as text."""
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -280,7 +285,8 @@ def bench_browser(n_aircraft: int, n_airfoil: int, root: Path = ROOT, port: int 
                     page.goto(url + query, timeout=300_000)
                     page.wait_for_function(RUN_PLOTTED_JS, timeout=300_000, polling=50)
                     first = time.perf_counter() - t1
-                    out[which] = {"first_screen_s": first, "first_screen_load_average": load()}
+                    out[which] = {"first_screen_s": first, "first_screen_load_average": load(),
+                                  "first_screen_models": page.evaluate(MODELS_JS)}
                     page.wait_for_function(COMPLETE_JS, timeout=600_000, polling=100)
                     out[which]["change"] = _changes(page, selector, values, keys, frames)
                 except Exception as exc:       # a page that never completes (a timeout): say so, go on
@@ -382,7 +388,8 @@ def report(r: dict, base: dict | None) -> None:
             c = w["change"]
             g = lambda k, w=which: (lambda x: x["browser"][w]["change"][k])  # noqa: E731
             print(f"{which} page: first screen {_goal(w['first_screen_s'], GOALS['first_screen_s'])}"
-                  f"{ratio(lambda x, w=which: x['browser'][w]['first_screen_s'])}  (load {w['first_screen_load_average']})")
+                  f"{ratio(lambda x, w=which: x['browser'][w]['first_screen_s'])}, "
+                  f"{w.get('first_screen_models', '?')} Bokeh models then  (load {w['first_screen_load_average']})")
             print(f"  change → every plot updated: p50 {c['p50_s']:.3f} s, p95 {_goal(c['p95_s'], GOALS[which + '_change_p95_s'])}"
                   f"{ratio(g('p95_s'))} over {c['samples']}; websocket {c['ws_bytes_p50'] / 1e3:.1f} kB per change"
                   f"{ratio(g('ws_bytes_p50'))}  (load {c['load_average']})")

@@ -515,6 +515,7 @@ class Study(param.Parameterized):
         self._adapting = False
         self._sync_build = False
         self._worker_active = False
+        self._wake = None                # (loop, asyncio.Event) while the worker waits on a sweep run
         self._deferred = bool(dispatch is not None and defer)
         self._target: StudyInputs | None = None
         self._done: dict = {j: None for j in JOBS}
@@ -861,6 +862,9 @@ class Study(param.Parameterized):
                          f"{self.model} has no nonlinear element: only the flutter analysis applies")
             self._sync_sweep_state()
             self._publish_df()
+        wake = self._wake
+        if wake is not None:             # the worker may be waiting on a sweep run these inputs made stale
+            wake[0].call_soon_threadsafe(wake[1].set)
         if self._dispatch is None:
             self._run_inline()
         elif self._deferred:
@@ -1060,7 +1064,10 @@ class Study(param.Parameterized):
                 timer = loop.call_later(self.loading_delay_s, self._set_busy, job, True)
                 t0 = time.perf_counter()
                 try:
-                    ok, value = await _in_background(_capture(fn), job)
+                    run = asyncio.ensure_future(_in_background(_capture(fn), job))
+                    if job == "sweep" and not await self._until_done_or_stale(loop, run, key):
+                        continue         # left to finish into the cache: the new inputs' job starts now
+                    ok, value = await run
                 finally:
                     timer.cancel()
                     self._set_busy(job, False)
@@ -1072,6 +1079,23 @@ class Study(param.Parameterized):
             self._busy.clear()
             if self.busy and not self._closed:
                 self.busy = []
+
+    async def _until_done_or_stale(self, loop, run, key) -> bool:
+        """Wait for the sweep run ``run``; False as soon as new inputs make it stale (:meth:`refresh` wakes
+        this up): the worker does not wait for it (one run of the study lane's two threads, ~0.1 s on a
+        quiet machine, 1 s loaded) before the new inputs' run starts.  Its result still goes to the cache."""
+        while not run.done():
+            event = asyncio.Event()
+            self._wake = (loop, event)
+            waiter = asyncio.ensure_future(event.wait())
+            try:
+                await asyncio.wait({run, waiter}, return_when=asyncio.FIRST_COMPLETED)
+            finally:
+                waiter.cancel()
+                self._wake = None
+            if not run.done() and not self._current_key("sweep", key):
+                return False
+        return True
 
     def close(self) -> None:
         """End the study for good (the app calls it when its browser session is destroyed).

@@ -400,3 +400,42 @@ def test_a_result_being_computed_is_not_computed_again_by_a_second_caller():
     first.join(30)
     second.join(30)
     assert out == ["value", "value"] and len(calls) == 1
+
+
+def test_a_change_does_not_wait_for_a_stale_sweep_run(monkeypatch):
+    """A freeplay change while a sweep run of the old freeplay is in flight: the new run starts (on the
+    study lane's other thread) and is published while the stale sweep run is still running."""
+    from freeplay_app import study as study_module
+    real, gate, started = study_module._sweep_job, threading.Event(), threading.Event()
+
+    def held_sweep(model, inp, speed_m_s, gaf_mach=None):
+        started.set()
+        gate.wait(60)
+        return real(model, inp, speed_m_s, gaf_mach)
+    monkeypatch.setattr(study_module, "_sweep_job", held_sweep)
+
+    async def scenario():
+        loop = asyncio.get_running_loop()
+        s = Study(dispatch=lambda fn: on_loop(loop, fn), sweep_points=3)
+        for _ in range(3000):
+            await asyncio.sleep(0.01)
+            if started.is_set():
+                break
+        assert started.is_set() and s.lco is not None
+        first = s.lco
+        s.freeplay_deg = 1.7                         # the sweep run in flight is now stale
+        for _ in range(3000):
+            await asyncio.sleep(0.01)
+            if s.lco is not first:
+                break
+        held = not gate.is_set()
+        gate.set()
+        assert held and s.lco is not first           # published while the stale run was still held
+        assert math.isclose(np.rad2deg(s.lco.model.element(s.lco.element).freeplay_rad), 1.7)
+        for _ in range(3000):
+            await asyncio.sleep(0.01)
+            if not s.pending:
+                break
+        assert s.sweep_done == 3 and s.sweep_total == 3   # the new freeplay's sweep, complete
+        s.close()
+    run_async(scenario)
