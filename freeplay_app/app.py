@@ -19,6 +19,7 @@ import inspect
 import io
 import json
 import logging
+import time
 
 import holoviews as hv
 import numpy as np
@@ -365,13 +366,19 @@ class StudyApp(pn.viewable.Viewer):
 
     def _on_sweep(self, *_):
         s = self.study
-        if getattr(self, "_sweep_shown", None) != s.sweep:
+        new_points = getattr(self, "_sweep_shown", None) != s.sweep
+        if new_points:
             self._sweep_shown = list(s.sweep)
             self.figures.set_sweep(self._sweep_shown)
+        running = s.sweep_done < s.sweep_total
+        now = time.monotonic()
+        if running and not new_points and s.sweep_done and now - getattr(self, "_progress_shown", 0.0) < \
+                s.sweep_publish_s:
+            return       # a point's progress alone: shown with the next points (each change costs the browser)
+        self._progress_shown = now
         total = max(s.sweep_total, 1)
         self.progress.max = total
         self.progress.value = min(s.sweep_done, total)
-        running = s.sweep_done < s.sweep_total
         self.progress.active = False
         self.progress.bar_color = "info" if running else "success"
         what = "Mach numbers" if (s.info is not None and s.info.aircraft) else "speeds"

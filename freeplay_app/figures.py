@@ -115,6 +115,20 @@ def _set(source: ColumnDataSource, data: dict, dtype=float) -> None:
     source.data = {k: _column(v, dtype) for k, v in data.items()}
 
 
+def _same(old: dict, new: dict) -> bool:
+    """True if the columns ``new`` equal a source's current ``old`` data (same keys, equal values)."""
+    if old.keys() != new.keys():
+        return False
+    for k, v in new.items():
+        a, b = old[k], v
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            if len(a) != len(b) or not np.array_equal(np.asarray(a, float), np.asarray(b, float), equal_nan=True):
+                return False
+        elif list(a) != list(b):
+            return False
+    return True
+
+
 class StudyFigures:
     """The study's Bokeh figures and their data sources (one set per page or export).
 
@@ -332,9 +346,11 @@ class StudyFigures:
         labels = dict(pd.SWEEP_CLASSES)
         for status, src in self.sweep_sources.items():
             keep = np.array([st == labels[status] for st in cols["status"]], bool)
-            _set(src, {"speed": cols["speed"][keep] if keep.size else [], "amplitude": cols["amplitude"][keep] if keep.size else [],
-                       "frequency": cols["frequency"][keep] if keep.size else [],
-                       "status": [st for st, k in zip(cols["status"], keep) if k]})
+            data = {"speed": cols["speed"][keep] if keep.size else [], "amplitude": cols["amplitude"][keep] if keep.size else [],
+                    "frequency": cols["frequency"][keep] if keep.size else [],
+                    "status": [st for st, k in zip(cols["status"], keep) if k]}
+            if not _same(src.data, data):        # a layer the new points did not touch is not sent again
+                _set(src, data)
 
     def set_flutter(self, nominal, free) -> None:
         """New p-k results (nominal and zero hinge stiffness): the key branches, the others if shown."""
