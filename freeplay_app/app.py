@@ -19,6 +19,7 @@ import inspect
 import io
 import json
 import logging
+import time
 
 import holoviews as hv
 import numpy as np
@@ -28,6 +29,7 @@ from panel.io.state import set_curdoc
 
 from . import export
 from .figures import StudyFigures
+from .plot_data import DISPLAY_POINTS
 from .importer import ImportPanel, SessionRegistry
 from .cards import flutter_card, result_card
 from .core.case import SURFACE_ALL
@@ -170,8 +172,10 @@ class StudyApp(pn.viewable.Viewer):
         try:
             self.study.close()
             self.limits_view.close()
-            self.compare_view.close()
+            if self._compare_view is not None:
+                self._compare_view.close()
             self.envelope_view.close()
+            self.report_view.close()          # a report being built for this page is cancelled
             self._location = None
         except Exception:          # cleaning up must never raise into Bokeh's session teardown
             log.exception("freeing a closed session failed")
@@ -205,6 +209,10 @@ class StudyApp(pn.viewable.Viewer):
                                                   css_classes=["fp-hinge-moment-limit"])
         # aircraft: the envelope map (click or drag the point; the zero-stiffness flutter map of the surface)
         self.envelope_view = EnvelopeView(s, start_map=not self._defer_map)
+        # the map is sent after the first screen (its HoloViews render was about half of the page's build)
+        # and only for a model with an envelope (hidden otherwise): see _show_deferred
+        self.map_slot = pn.Column(sizing_mode="stretch_width", margin=0, css_classes=["fp-map-slot"])
+        self._page_loaded = pn.state.curdoc is None or pn.state.curdoc.session_context is None
         self.w_sweep_n = W.IntSlider.from_param(s.param.sweep_points, throttled=True, sizing_mode="stretch_width")
 
         self.dl_time = W.FileDownload(callback=self._csv_time, filename="time_histories.csv",
@@ -224,7 +232,7 @@ class StudyApp(pn.viewable.Viewer):
             self.w_kind, self.kind_note,
             pn.Card(self.w_offset, self.w_preload, self.w_hm_limit, title="Freeplay law and hinge moment",
                     collapsed=True, sizing_mode="stretch_width", css_classes=["fp-law-card"]),
-            "### Envelope point", self.w_speed, self.w_mach, self.w_alt, self.w_gaf_mach, self.envelope_view,
+            "### Envelope point", self.w_speed, self.w_mach, self.w_alt, self.w_gaf_mach, self.map_slot,
             "### Simulation", self.w_formulation, self.w_dist, self.w_mode, self.w_modal, self.w_dist_deg,
             self.w_pulse, self.w_duration, self.w_sweep_n,
             "### Export", self.dl_time, self.dl_summary, self.dl_html,
@@ -252,17 +260,32 @@ class StudyApp(pn.viewable.Viewer):
         self.progress_text = pn.pane.HTML("", margin=(0, 10), styles={"font-size": "0.85em"},
                                           css_classes=["fp-progress-text"])
         self.limits_view = LimitsView(self.study, envelope=self.envelope_view)   # its points fill the map
-        self.compare_view = ComparisonView(self.study)
+        self._compare_view = self._motion_view = None      # built when their section is first opened
         # the aircraft's views, below the study (HoloViews layouts do not size inside pn.Tabs)
-        self.limits_card = pn.Card(self.limits_view, title="Allowable freeplay over the envelope (0.12 g)",
+        # (its view is put in when the page is on the screen and the model is an aircraft: _show_deferred)
+        self.limits_card = pn.Card(title="Allowable freeplay over the envelope (0.12 g)",
                                    collapsed=False, sizing_mode="stretch_width", css_classes=["fp-limits-card"])
         # its plots are sent to the page when the section is first opened (not with the first screen)
         self.compare_card = pn.Card(title="Bush vs actuator", collapsed=True,
                                     sizing_mode="stretch_width", css_classes=["fp-compare-card"])
-        # the motion on screen (freeplay_app/animation_view.py): computed only while the section is open
-        self.motion_view = MotionView(self.study)
-        self.motion_card = pn.Card(self.motion_view, title="Motion (play the run)", collapsed=True,
+        # the motion on screen (freeplay_app/animation_view.py): built and sent when the section is first
+        # opened, computed only while it is open
+        self.motion_card = pn.Card(title="Motion (play the run)", collapsed=True,
                                    sizing_mode="stretch_width", css_classes=["fp-motion-card"])
+
+    @property
+    def compare_view(self) -> ComparisonView:
+        """The bush-vs-actuator view (built on first use: its section starts collapsed)."""
+        if self._compare_view is None:
+            self._compare_view = ComparisonView(self.study)
+        return self._compare_view
+
+    @property
+    def motion_view(self) -> MotionView:
+        """The motion view (built on first use: its section starts collapsed)."""
+        if self._motion_view is None:
+            self._motion_view = MotionView(self.study)
+        return self._motion_view
 
     # ------------------------------------------------------------ plots
     def _shown_elements(self, lco):
@@ -275,7 +298,8 @@ class StudyApp(pn.viewable.Viewer):
         """Create the figures and their panes once per session; results only replace their data
         (:class:`freeplay_app.figures.StudyFigures`)."""
         s = self.study
-        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False)
+        # the page draws each line at display resolution (peaks kept, float32); the exports every sample
+        self.figures = figs = StudyFigures(self._model_or_none(), all_modes=False, display_points=DISPLAY_POINTS)
         kw = dict(sizing_mode="stretch_width")
         self.time_pane = pn.Column(pn.pane.Bokeh(figs.hinge_fig, **kw), pn.pane.Bokeh(figs.acc_fig, **kw),
                                    css_classes=["fp-time"], min_height=540, **kw)
@@ -343,13 +367,19 @@ class StudyApp(pn.viewable.Viewer):
 
     def _on_sweep(self, *_):
         s = self.study
-        if getattr(self, "_sweep_shown", None) != s.sweep:
+        new_points = getattr(self, "_sweep_shown", None) != s.sweep
+        if new_points:
             self._sweep_shown = list(s.sweep)
             self.figures.set_sweep(self._sweep_shown)
+        running = s.sweep_done < s.sweep_total
+        now = time.monotonic()
+        if running and not new_points and s.sweep_done and now - getattr(self, "_progress_shown", 0.0) < \
+                s.sweep_publish_s:
+            return       # a point's progress alone: shown with the next points (each change costs the browser)
+        self._progress_shown = now
         total = max(s.sweep_total, 1)
         self.progress.max = total
         self.progress.value = min(s.sweep_done, total)
-        running = s.sweep_done < s.sweep_total
         self.progress.active = False
         self.progress.bar_color = "info" if running else "success"
         what = "Mach numbers" if (s.info is not None and s.info.aircraft) else "speeds"
@@ -380,12 +410,25 @@ class StudyApp(pn.viewable.Viewer):
         self.flutter_pane.loading = model or "flutter" in busy
         self.df_pane.loading = model or "df" in busy
 
+    def _show_deferred(self) -> None:
+        """Put the envelope view in the sidebar and the allowable-freeplay view in its section once the page
+        is on the screen (a page without a server session: at once), and only for a model they apply to
+        (an envelope; an aircraft): not part of the first screen, hidden otherwise."""
+        info = self.study.info
+        if not self._page_loaded or info is None:
+            return
+        if info.envelope and not len(self.map_slot):
+            self.map_slot.objects = [self.envelope_view]
+        if info.aircraft and not len(self.limits_card):
+            self.limits_card.objects = [self.limits_view]
+
     def _on_info(self, *_):
         s = self.study
         info = s.info
         if info is None:
             return
         envelope = info.envelope
+        self._show_deferred()
         # the allowable-freeplay table and the bush/actuator comparison are the aircraft's
         self.limits_card.visible = self.compare_card.visible = bool(info.aircraft)
         self.w_speed.visible = not envelope
@@ -437,6 +480,8 @@ class StudyApp(pn.viewable.Viewer):
         self.card.object = _card_html(card)
 
     def _loaded(self):
+        self._page_loaded = True
+        self._show_deferred()
         self.study.resume()
         s = self.study
         if not s.run_sweep or s.info is None or not s.info.element_names:
@@ -494,12 +539,13 @@ class StudyApp(pn.viewable.Viewer):
                          self.compare_card, sizing_mode="stretch_width")
 
     def _on_section(self, *_):
-        """The comparison is drawn when its section is first opened; it and the motion compute only while
-        their section is open."""
-        if not self.compare_card.collapsed and not len(self.compare_card):
-            self.compare_card.objects = [self.compare_view]
-        self.compare_view.active = not self.compare_card.collapsed
-        self.motion_view.active = not self.motion_card.collapsed
+        """The comparison and the motion are built and drawn when their section is first opened (not with
+        the first screen); they compute only while their section is open."""
+        for card, view in ((self.compare_card, "compare_view"), (self.motion_card, "motion_view")):
+            if not card.collapsed and not len(card):
+                card.objects = [getattr(self, view)]
+            if getattr(self, "_" + view) is not None:
+                getattr(self, view).active = not card.collapsed
 
     def template(self) -> pn.template.BaseTemplate:
         """The full page (sidebar + main area) as a Panel template."""
