@@ -270,5 +270,6 @@ def test_page_object_of_the_aircraft(air):
     app.compare_card.collapsed = False
     assert app.compare_view.active
     app.compare_view.cmp.wait(600)
-    assert set(app.compare_view.cmp.runs) == {"bush", "actuator"}
-    assert len(app.compare_view.metrics.value) == 6
+    # at the page's point (Mach 0.7) the actuator's fit fails the RFA gate (issue 15): the section says so and
+    # shows no comparison (test_bush_vs_actuator_comparison runs both kinds at Mach 0.5)
+    assert app.compare_view.cmp.runs == {} and "RFA gate failed at Mach 0.7" in app.compare_view.cmp.error
