@@ -267,11 +267,18 @@ def main(argv=None) -> int:
     import models
     from freeplay_app.core.jobs import envelope_grid_points
     from freeplay_app.core.shared_models import cluster
+    from freeplay_app.core.case import rfa_gate
     m = models.build(a.model)
     grid = envelope_grid_points(m, a.altitude_step_ft)
+    # the table is refused where the time-domain fit fails its gate (issue 15: vla-actuator Mach 0.7): the bench
+    # runs the points of the GAF Machs that pass and names the others
+    gate = rfa_gate(m, sorted({q.mach for q in grid}), accept=True)
+    refused = [b["mach"] for b in gate["machs"] if not b["passed"]]
+    grid = [q for q in grid if q.mach not in refused]
     sub = _spread(grid, a.throughput_points)
     warm = [next(q for q in grid if q.mach == mach) for mach in sorted({q.mach for q in grid})]
-    out = {"model": a.model, "workers": a.workers, "n_grid_points": len(grid), "throughput_points": len(sub),
+    out = {"model": a.model, "workers": a.workers, "refused_gaf_machs": refused,
+           "n_grid_points": len(grid), "throughput_points": len(sub),
            "runs_per_point": len(_groups(m)), "duration_s": a.duration, "cpu_count": os.cpu_count()}
 
     _alone(m, warm, None, a)                                     # kernels and RFA fits in this process
@@ -339,7 +346,8 @@ def main(argv=None) -> int:
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"{a.model}: {len(sub)} points x {out['runs_per_point']} surfaces, load {la}")
+        print(f"{a.model}: {len(sub)} points x {out['runs_per_point']} surfaces, load {la}"
+              + (f" (GAF Mach {refused} left out: its fit fails the RFA gate)" if refused else ""))
         print(f"  serial {out['serial_points_per_s']:.2f} points/s; 1 worker {out['dask_1_worker_points_per_s']:.2f}; "
               f"{a.workers} workers {out[key + '_points_per_s']:.2f} (x{out[f'speedup_{a.workers}_workers']:.2f}); "
               f"overhead {out['per_point_overhead_ms']:.0f} ms per point")
