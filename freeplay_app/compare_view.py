@@ -28,6 +28,7 @@ import param
 from . import export, plots
 from .core import case as core_case
 from .core import work
+from .periodic import start_periodic, stop_periodic
 from .cards import STATUS_LABELS
 from .study import Study, _lco_job, load_model
 
@@ -217,24 +218,20 @@ class ComparisonView(pn.viewable.Viewer):
             return
         if self.cmp.start():
             self._on_runs()
-            try:
-                if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None \
-                        and self._poll is None:
-                    self._poll = pn.state.add_periodic_callback(self._tick, period=300)
-            except Exception:
-                self._poll = None
+            if self._poll is None:
+                self._poll = start_periodic(self._tick, 300)
 
     def close(self) -> None:
         """The session ended: cancel the comparison of this view and stop polling."""
         self.active = False
         if self.cmp._task is not None:
             self.cmp._task.cancel()
-        _stop(self._poll)
+        stop_periodic(self._poll)
         self._poll = None
 
     def _tick(self):
-        if not self.cmp.poll() and self._poll is not None:
-            self._poll.stop()
+        if not self.cmp.poll():
+            stop_periodic(self._poll)
             self._poll = None
 
     def _on_runs(self, *_):
@@ -261,12 +258,3 @@ class ComparisonView(pn.viewable.Viewer):
                          pn.Row(self.hinge_pane, self.acc_pane, sizing_mode="stretch_width"),
                          "#### LCO side by side", self.metrics, "#### Maximum modal response per mode", self.modal,
                          sizing_mode="stretch_width")
-
-
-def _stop(callback) -> None:
-    """Stop a periodic callback (None: nothing to stop); never raises."""
-    if callback is not None:
-        try:
-            callback.stop()
-        except Exception:
-            pass

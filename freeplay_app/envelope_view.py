@@ -40,6 +40,7 @@ import param
 
 from . import plots, results_source, sweep_map
 from .core import work
+from .periodic import start_periodic, stop_periodic
 from .core.case import SURFACE_ALL, registry_name
 from .study import Study
 
@@ -367,22 +368,12 @@ class EnvelopeView(pn.viewable.Viewer):
             self._start_results_polling()
 
     def _start_results_polling(self):
-        if self._results_poll is not None:
-            return
-        try:
-            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
-                self._results_poll = pn.state.add_periodic_callback(self.poll_results,
-                                                                    period=int(1000 * self.results_poll_s))
-        except Exception:   # no server (a test): poll_results() is called by hand
-            self._results_poll = None
+        if self._results_poll is None:     # None without a server: poll_results() is called by hand
+            self._results_poll = start_periodic(self.poll_results, 1000 * self.results_poll_s)
 
     def _stop_results_polling(self):
-        if self._results_poll is not None:
-            try:
-                self._results_poll.stop()
-            except Exception:
-                pass
-            self._results_poll = None
+        stop_periodic(self._results_poll)
+        self._results_poll = None
 
     def _on_surface(self, *_):
         if self._sources:
@@ -406,21 +397,12 @@ class EnvelopeView(pn.viewable.Viewer):
             self._start_polling()
 
     def _start_polling(self):
-        if self._poll is not None:
-            return
-        try:
-            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
-                self._poll = pn.state.add_periodic_callback(self._refresh, period=int(1000 * self.poll_s))
-        except Exception:   # no server (a test): refresh() is called by hand
-            self._poll = None
+        if self._poll is None:             # None without a server: _refresh() is called by hand
+            self._poll = start_periodic(self._refresh, 1000 * self.poll_s)
 
     def _stop_polling(self):
-        if self._poll is not None:
-            try:
-                self._poll.stop()
-            except Exception:
-                pass
-            self._poll = None
+        stop_periodic(self._poll)
+        self._poll = None
 
     def close(self) -> None:
         """The session ended: stop polling and let go of its document (the shared map job continues)."""

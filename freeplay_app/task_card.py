@@ -22,6 +22,7 @@ import panel as pn
 import param
 
 from .core import work
+from .periodic import start_periodic, stop_periodic
 
 __all__ = ["BackgroundJob", "TaskCard"]
 
@@ -165,13 +166,8 @@ class TaskCard(pn.viewable.Viewer):
 
     def start_polling(self) -> None:
         """Poll the job every ``poll_ms`` until it ends (in a served page; by hand elsewhere)."""
-        if self._poll is not None:
-            return
-        try:
-            if pn.state.curdoc is not None and pn.state.curdoc.session_context is not None:
-                self._poll = pn.state.add_periodic_callback(self.tick, period=self._poll_ms)
-        except Exception:   # no server (a test): tick() is called by hand
-            self._poll = None
+        if self._poll is None:
+            self._poll = start_periodic(self.tick, self._poll_ms)   # None without a server: tick() by hand
 
     def tick(self) -> bool:
         """One poll: publish the job; stop polling when it ended. True while it runs."""
@@ -183,12 +179,8 @@ class TaskCard(pn.viewable.Viewer):
         return alive
 
     def stop_polling(self) -> None:
-        if self._poll is not None:
-            try:
-                self._poll.stop()
-            except Exception:
-                pass
-            self._poll = None
+        stop_periodic(self._poll)
+        self._poll = None
 
     def close(self) -> None:
         """The session ended: cancel the job (it stops at its next report) and stop polling."""

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from freeplay_app.page_probes import HEAT_CELLS_JS, RUN_PLOTTED_JS
+from freeplay_app.page_probes import FIND_JS, HEAT_CELLS_JS, RUN_PLOTTED_JS
 
 from tests.freeplay_app.served import serve_app
 
@@ -20,9 +20,8 @@ ROOT = Path(__file__).resolve().parents[2]
 BUILD = ROOT / "build"
 
 #: JavaScript: an attribute of the first element with a CSS class (looking into shadow roots), or null
-ATTR_JS = """([sel, attr]) => { const f = (root) => { const el = root.querySelector(sel); if (el) return el;
-  for (const e of root.querySelectorAll('*')) if (e.shadowRoot) { const r = f(e.shadowRoot); if (r) return r; }
-  return null; }; const el = f(document); return el ? [el.getAttribute(attr), el.textContent] : null; }"""
+ATTR_JS = ("([sel, attr]) => { const el = (" + FIND_JS + ")(sel); "
+           "return el ? [el.getAttribute(attr), el.textContent] : null; }")
 
 
 def wait_for(predicate, what: str, timeout_s: float):
