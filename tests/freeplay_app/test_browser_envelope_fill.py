@@ -80,7 +80,10 @@ def test_the_map_fills_from_the_results_folder_and_the_table(results_server, res
         results_dir[1](2, 0.15)
         results_dir[1](3, 0.1)
         wait_for(lambda: page.evaluate(HEAT_CELLS_JS) == 4, "the cells of the rows written later", 60)
-        assert "complete" in page.evaluate(ATTR_JS, [".fp-sweep-results-note", "data-complete"])[1]
+        # the note is a separate model of the same poll: it may reach the page a moment after the cells
+        note = wait_for(lambda: (a := page.evaluate(ATTR_JS, [".fp-sweep-results-note", "data-complete"]))
+                        and a[0] == "1" and a, "the results note saying the folder is complete", 30)
+        assert "complete" in note[1] and "4 of 4 points" in note[1]
 
         # the smallest allowable-freeplay table: its runs colour the map (the table's colour chosen)
         card = page.locator(".fp-limits-card")
